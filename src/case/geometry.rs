@@ -1,0 +1,206 @@
+//! Geometry -> particles. Water and soil fill their regions on a square lattice at cell
+//! centres ((i + 1/2) dx, (j + 1/2) dx); where they overlap the soil is saturated: a water
+//! particle and a soil particle share the site, as in the paper's superposed two-phase model.
+//! Walls are `boundary_layers` rows of fixed particles behind each side and the floor, every
+//! other row shifted by dx/2 (the staggered layout of the paper's fig. 2). The sheet pile is
+//! filled with staggered columns. Initial densities follow hydrostatic water and geostatic
+//! (K0 = 1 - sin phi) soil so that a case starts close to rest. Fully deterministic.
+
+use super::{CaseFile, Region};
+use crate::physics::{tait_density, Params, KIND_PILE, KIND_SOIL, KIND_WALL, KIND_WATER};
+use crate::state::State;
+use glam::Vec2;
+
+fn inside(r: &Region, x: f64, y: f64) -> bool {
+    x >= r.x[0] && x < r.x[1] && y >= r.y[0] && y < r.y[1]
+}
+
+/// The pile's solid rectangle (x0, x1, y_bottom, y_top), if any.
+pub fn pile_rect(case: &CaseFile) -> Option<[f64; 4]> {
+    let p = case.sheet_pile.as_ref()?;
+    let surface = case.soil_surface_at(p.x)?;
+    Some([
+        p.x - 0.5 * p.thickness,
+        p.x + 0.5 * p.thickness,
+        surface - p.embedment,
+        p.top,
+    ])
+}
+
+/// Free-surface level of the water region holding (x, y), if any.
+fn water_level(case: &CaseFile, x: f64, y: f64) -> Option<f64> {
+    let w = case.water.as_ref()?;
+    w.regions.iter().find(|r| inside(r, x, y)).map(|r| r.y[1])
+}
+
+fn in_soil(case: &CaseFile, x: f64, y: f64) -> bool {
+    case.soil
+        .as_ref()
+        .map(|s| s.regions.iter().any(|r| inside(r, x, y)))
+        .unwrap_or(false)
+}
+
+/// Hydrostatic pore/free-water pressure at (x, y) [Pa].
+pub fn hydrostatic_pressure(case: &CaseFile, x: f64, y: f64) -> f64 {
+    let rho_w = case.water.as_ref().map(|w| w.density).unwrap_or(0.0);
+    water_level(case, x, y)
+        .map(|lvl| rho_w * case.gravity * (lvl - y).max(0.0))
+        .unwrap_or(0.0)
+}
+
+/// Vertical effective stress at (x, y) from the soil above it [Pa, compression positive]:
+/// the dry weight above the water table, the submerged weight below it.
+pub fn vertical_effective_stress(case: &CaseFile, x: f64, y: f64, p: &Params) -> f64 {
+    let Some(s) = case.soil.as_ref() else {
+        return 0.0;
+    };
+    let g = case.gravity;
+    let dry = s.density * g;
+    let submerged = dry - p.buoyancy_fraction as f64 * p.rho0_w as f64 * g;
+    let step = case.resolution.dx / 8.0;
+    let mut sv = 0.0;
+    let mut yy = y + 0.5 * step;
+    while in_soil(case, x, yy) {
+        let wet = water_level(case, x, yy).is_some();
+        sv += if wet { submerged } else { dry } * step;
+        yy += step;
+    }
+    sv
+}
+
+/// Geostatic soil state at (x, y): (mean pressure P, deviatoric stress) with K0 = 1 - sin phi.
+fn geostatic(case: &CaseFile, x: f64, y: f64, p: &Params) -> (f64, [f32; 4]) {
+    let Some(s) = case.soil.as_ref() else {
+        return (0.0, [0.0; 4]);
+    };
+    let sv = vertical_effective_stress(case, x, y, p);
+    let k0 = 1.0 - s.friction_angle.to_radians().sin();
+    let sh = k0 * sv;
+    let mean = (sv + 2.0 * sh) / 3.0;
+    // sigma = -P I + S (tension positive): syy = -sv, sxx = szz = -sh.
+    let sxx = (-sh + mean) as f32;
+    let syy = (-sv + mean) as f32;
+    (mean, [sxx, syy, 0.0, sxx])
+}
+
+fn soil_density_for(mean: f64, p: &Params) -> f32 {
+    if p.bulk_k > 0.0 {
+        (p.rho0_s as f64 * (1.0 + mean / p.bulk_k as f64)) as f32
+    } else {
+        p.rho0_s
+    }
+}
+
+/// Build all particles of a case. `p` must come from the same case (densities, EOS).
+pub fn build_particles(case: &CaseFile, p: &Params) -> State {
+    let mut st = State::default();
+    let dx = case.resolution.dx;
+    let pile = pile_rect(case);
+    // Fluid sites too close to the pile's particles are left out.
+    let in_pile = |x: f64, y: f64| -> bool {
+        match pile {
+            Some([x0, x1, yb, yt]) => {
+                x > x0 - 0.25 * dx && x < x1 + 0.25 * dx && y > yb - 0.5 * dx && y < yt + 0.5 * dx
+            }
+            None => false,
+        }
+    };
+    let lattice = |r: &Region, f: &mut dyn FnMut(f64, f64)| {
+        let i0 = (r.x[0] / dx).floor() as i64;
+        let i1 = (r.x[1] / dx).ceil() as i64;
+        let j0 = (r.y[0] / dx).floor() as i64;
+        let j1 = (r.y[1] / dx).ceil() as i64;
+        for j in j0..j1 {
+            for i in i0..i1 {
+                let x = (i as f64 + 0.5) * dx;
+                let y = (j as f64 + 0.5) * dx;
+                if inside(r, x, y) && !in_pile(x, y) {
+                    f(x, y);
+                }
+            }
+        }
+    };
+    if let Some(s) = &case.soil {
+        for r in &s.regions {
+            lattice(r, &mut |x, y| {
+                let (mean, dev) = geostatic(case, x, y, p);
+                let rho = soil_density_for(mean, p);
+                st.push(Vec2::new(x as f32, y as f32), KIND_SOIL, rho, 0.0, dev);
+            });
+        }
+    }
+    if let Some(w) = &case.water {
+        for r in &w.regions {
+            lattice(r, &mut |x, y| {
+                let pr = hydrostatic_pressure(case, x, y);
+                let rho = tait_density(pr, p) as f32;
+                st.push(Vec2::new(x as f32, y as f32), KIND_WATER, rho, 0.0, [0.0; 4]);
+            });
+        }
+    }
+    // Boundary particles start at the pressures of the material beside them, so the case
+    // starts near rest: probe a point just inside the tank (or either side of the pile).
+    let boundary_densities = |probes: &[(f64, f64)]| -> (f32, f32) {
+        let mut pw: f64 = 0.0;
+        let mut ps: f64 = 0.0;
+        for &(x, y) in probes {
+            pw = pw.max(hydrostatic_pressure(case, x, y));
+            if in_soil(case, x, y) {
+                ps = ps.max(geostatic(case, x, y, p).0);
+            }
+        }
+        let rho_w = if case.water.is_some() {
+            tait_density(pw, p) as f32
+        } else {
+            p.rho0_w
+        };
+        (rho_w, soil_density_for(ps, p))
+    };
+    let (w, hgt) = (case.tank.width, case.tank.height);
+    let layers = case.resolution.boundary_layers as i64;
+    let clamp_in = |x: f64, y: f64| (x.clamp(0.5 * dx, w - 0.5 * dx), y.clamp(0.5 * dx, hgt));
+    let push_wall = |st: &mut State, x: f64, y: f64| {
+        let (rw, rs) = boundary_densities(&[clamp_in(x, y)]);
+        st.push(Vec2::new(x as f32, y as f32), KIND_WALL, rw, rs, [0.0; 4]);
+    };
+    // Floor: rows spanning the side walls too, so the corners are closed.
+    for k in 0..layers {
+        let y = -(k as f64 + 0.5) * dx;
+        let shift = 0.5 * (k % 2) as f64 * dx;
+        let mut x = -(layers as f64 - 0.5) * dx + shift;
+        while x <= w + (layers as f64 - 0.5) * dx + 1e-9 {
+            push_wall(&mut st, x, y);
+            x += dx;
+        }
+    }
+    // Side walls up to the tank height.
+    for k in 0..layers {
+        let shift = 0.5 * (k % 2) as f64 * dx;
+        for side in [-(k as f64 + 0.5) * dx, w + (k as f64 + 0.5) * dx] {
+            let mut y = 0.5 * dx + shift;
+            while y <= hgt + 1e-9 {
+                push_wall(&mut st, side, y);
+                y += dx;
+            }
+        }
+    }
+    if let (Some([x0, x1, yb, yt]), Some(pl)) = (pile, case.sheet_pile.as_ref()) {
+        // Columns spaced at most dx/2 across the thickness, staggered by dx/2 in y, so water
+        // cannot leak through a pile thinner than the kernel support.
+        let ncol = ((pl.thickness / (0.5 * dx)).round() as i64).max(2);
+        let pitch = (x1 - x0) / ncol as f64;
+        for c in 0..ncol {
+            let x = x0 + (c as f64 + 0.5) * pitch;
+            let mut y = yb + 0.5 * (c % 2) as f64 * dx;
+            while y <= yt + 1e-9 {
+                let off = 0.5 * pl.thickness + dx;
+                let (rw, rs) = boundary_densities(&[(pl.x - off, y), (pl.x + off, y)]);
+                st.push(Vec2::new(x as f32, y as f32), KIND_PILE, rw, rs, [0.0; 4]);
+                y += dx;
+            }
+        }
+    }
+    // Pressures from the densities (eqs. 16, 19).
+    crate::cpu::integrate::eos_all(&mut st, p);
+    st
+}

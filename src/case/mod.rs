@@ -1,0 +1,379 @@
+//! Case files: the TOML schema, loading, and validation with errors that name the field, the
+//! bad value and the allowed range. Geometry -> particles lives in `geometry`.
+
+pub mod geometry;
+pub mod schema;
+
+pub use schema::*;
+use std::path::Path;
+
+/// A bad case file. Every variant names what to fix; the CLI maps all of them to exit code 2.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    #[error("cannot read case file {path}: {msg}")]
+    Io { path: String, msg: String },
+    #[error("malformed case file {path}: {msg}")]
+    Parse { path: String, msg: String },
+    #[error("invalid case: `{field}` = {value}: {expected}")]
+    Field {
+        field: String,
+        value: String,
+        expected: String,
+    },
+}
+
+fn bad(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> CaseError {
+    CaseError::Field {
+        field: field.to_string(),
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
+/// Read and parse a case file (no validation).
+pub fn load(path: &Path) -> Result<CaseFile, CaseError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
+        path: path.display().to_string(),
+        msg: e.to_string(),
+    })?;
+    parse(&text, &path.display().to_string())
+}
+
+/// Parse case text; `origin` names it in errors.
+pub fn parse(text: &str, origin: &str) -> Result<CaseFile, CaseError> {
+    toml::from_str(text).map_err(|e| CaseError::Parse {
+        path: origin.to_string(),
+        msg: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Parse and validate in one go.
+pub fn load_validated(path: &Path) -> Result<CaseFile, CaseError> {
+    let case = load(path)?;
+    validate(&case)?;
+    Ok(case)
+}
+
+/// Command-line overrides of a case (`--t-end`, `--dx`).
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub t_end: Option<f64>,
+    pub dx: Option<f64>,
+    pub frame_every: Option<f64>,
+}
+
+impl CaseFile {
+    pub fn apply(&mut self, o: &Overrides) {
+        if let Some(t) = o.t_end {
+            self.run.t_end = t;
+        }
+        if let Some(dx) = o.dx {
+            self.resolution.dx = dx;
+        }
+        if let Some(f) = o.frame_every {
+            self.run.frame_every = f;
+        }
+    }
+
+    /// Highest water level of any region [m] (0 without water).
+    pub fn water_depth(&self) -> f64 {
+        self.water
+            .as_ref()
+            .map(|w| w.regions.iter().map(|r| r.y[1]).fold(0.0, f64::max))
+            .unwrap_or(0.0)
+    }
+
+    /// Highest soil surface of any region [m] (0 without soil).
+    pub fn soil_depth(&self) -> f64 {
+        self.soil
+            .as_ref()
+            .map(|s| s.regions.iter().map(|r| r.y[1]).fold(0.0, f64::max))
+            .unwrap_or(0.0)
+    }
+
+    /// Soil surface height at `x` (top of the highest soil region spanning x), if any.
+    pub fn soil_surface_at(&self, x: f64) -> Option<f64> {
+        let s = self.soil.as_ref()?;
+        s.regions
+            .iter()
+            .filter(|r| r.x[0] <= x && x <= r.x[1])
+            .map(|r| r.y[1])
+            .reduce(f64::max)
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), CaseError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field, v, "must be a finite number > 0"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), CaseError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field, v, "must be a finite number >= 0"))
+    }
+}
+
+fn in_open(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), CaseError> {
+    if v.is_finite() && v > lo && v < hi {
+        Ok(())
+    } else {
+        Err(bad(
+            field,
+            v,
+            format!("must lie in the open interval ({lo}, {hi}){unit}"),
+        ))
+    }
+}
+
+fn in_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), CaseError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(bad(field, v, format!("must lie in [{lo}, {hi}]")))
+    }
+}
+
+fn fmt_region(r: &Region) -> String {
+    format!("x = [{}, {}], y = [{}, {}]", r.x[0], r.x[1], r.y[0], r.y[1])
+}
+
+fn check_regions(field: &str, regions: &[Region], tank: &Tank) -> Result<(), CaseError> {
+    if regions.is_empty() {
+        return Err(bad(field, "[]", "needs at least one region"));
+    }
+    for (i, r) in regions.iter().enumerate() {
+        let f = format!("{field}[{i}]");
+        let finite = r.x.iter().chain(r.y.iter()).all(|v| v.is_finite());
+        if !finite || r.x[0] >= r.x[1] || r.y[0] >= r.y[1] {
+            return Err(bad(
+                &f,
+                fmt_region(r),
+                "needs finite bounds with x0 < x1 and y0 < y1",
+            ));
+        }
+        if r.x[0] < 0.0 || r.x[1] > tank.width || r.y[0] < 0.0 || r.y[1] > tank.height {
+            return Err(bad(
+                &f,
+                fmt_region(r),
+                format!(
+                    "lies outside the tank x = [0, {}], y = [0, {}]",
+                    tank.width, tank.height
+                ),
+            ));
+        }
+        for (j, q) in regions.iter().enumerate().take(i) {
+            let overlap = r.x[0] < q.x[1] && q.x[0] < r.x[1] && r.y[0] < q.y[1] && q.y[0] < r.y[1];
+            if overlap {
+                return Err(bad(
+                    &f,
+                    fmt_region(r),
+                    format!("overlaps {field}[{j}] ({}); regions of one material must not overlap", fmt_region(q)),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Estimated particle count of a case (fluid lattice + boundary layers), computed from the
+/// geometry without allocating anything, so that a tiny `dx` over a big tank is refused.
+pub fn estimate_particles(case: &CaseFile) -> f64 {
+    let dx = case.resolution.dx;
+    let area = |rs: &[Region]| -> f64 {
+        rs.iter()
+            .map(|r| (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]))
+            .sum()
+    };
+    let mut n = 0.0;
+    if let Some(w) = &case.water {
+        n += area(&w.regions) / (dx * dx);
+    }
+    if let Some(s) = &case.soil {
+        n += area(&s.regions) / (dx * dx);
+    }
+    let layers = case.resolution.boundary_layers as f64;
+    let perimeter = 2.0 * case.tank.height + case.tank.width;
+    n += layers * (perimeter / dx + 4.0 * layers);
+    if let Some(p) = &case.sheet_pile {
+        n += (p.top / dx + 1.0) * (2.0 * p.thickness / dx).ceil().max(2.0);
+    }
+    n
+}
+
+/// Validate a parsed case. The first problem found is returned.
+pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
+    if case.name.trim().is_empty() {
+        return Err(bad("name", "\"\"", "must not be empty"));
+    }
+    positive("tank.width", case.tank.width)?;
+    positive("tank.height", case.tank.height)?;
+    let res = &case.resolution;
+    positive("resolution.dx", res.dx)?;
+    let min_side = case.tank.width.min(case.tank.height);
+    if res.dx > min_side / 4.0 {
+        return Err(bad(
+            "resolution.dx",
+            res.dx,
+            format!("must be at most a quarter of the smaller tank side ({min_side} m)"),
+        ));
+    }
+    in_closed("resolution.h_over_dx", res.h_over_dx, 1.0, 2.0)?;
+    let needed = (2.0 * res.h_over_dx).ceil() as u32;
+    if res.boundary_layers < needed || res.boundary_layers > 8 {
+        return Err(bad(
+            "resolution.boundary_layers",
+            res.boundary_layers,
+            format!(
+                "must cover the kernel support 2h = {:.2} dx: use {needed} to 8 layers",
+                2.0 * res.h_over_dx
+            ),
+        ));
+    }
+    positive("gravity", case.gravity)?;
+    if case.water.is_none() && case.soil.is_none() {
+        return Err(bad(
+            "water/soil",
+            "none",
+            "a case needs a [water] or a [soil] table",
+        ));
+    }
+    if let Some(w) = &case.water {
+        positive("water.density", w.density)?;
+        non_negative("water.viscosity", w.viscosity)?;
+        in_closed("water.tait_exponent", w.tait_exponent, 1.0, 10.0)?;
+        if let Some(c) = w.sound_speed {
+            positive("water.sound_speed", c)?;
+        }
+        in_closed("water.speed_factor", w.speed_factor, 1.0, 100.0)?;
+        in_closed("water.alpha", w.alpha, 0.0, 10.0)?;
+        in_closed("water.beta", w.beta, 0.0, 10.0)?;
+        check_regions("water.regions", &w.regions, &case.tank)?;
+    }
+    if let Some(s) = &case.soil {
+        positive("soil.density", s.density)?;
+        positive("soil.young_modulus", s.young_modulus)?;
+        in_open("soil.poisson_ratio", s.poisson_ratio, 0.0, 0.5, "")?;
+        non_negative("soil.cohesion", s.cohesion)?;
+        in_open("soil.friction_angle", s.friction_angle, 0.0, 90.0, " degrees")?;
+        in_open("soil.porosity", s.porosity, 0.0, 1.0, "")?;
+        positive("soil.permeability", s.permeability)?;
+        in_closed("soil.stiffness_scale", s.stiffness_scale, 1e-6, 1.0)?;
+        in_closed("soil.alpha", s.alpha, 0.0, 10.0)?;
+        in_closed("soil.beta", s.beta, 0.0, 10.0)?;
+        match &s.bulk_modulus {
+            BulkModulus::Named(n) if n == "paper" || n == "elastic" => {}
+            BulkModulus::Named(n) => {
+                return Err(bad(
+                    "soil.bulk_modulus",
+                    format!("\"{n}\""),
+                    "must be \"paper\", \"elastic\" or a number of Pa > 0",
+                ))
+            }
+            BulkModulus::Value(v) => positive("soil.bulk_modulus", *v)?,
+        }
+        if s.coupling != "mixture" && s.coupling != "paper" {
+            return Err(bad(
+                "soil.coupling",
+                format!("\"{}\"", s.coupling),
+                "must be \"mixture\" or \"paper\"",
+            ));
+        }
+        check_regions("soil.regions", &s.regions, &case.tank)?;
+        if let Some(w) = &case.water {
+            // The grain density (1-n) rho_grain = density must exceed the water it displaces
+            // or the soil floats: the critical gradient would be negative.
+            let grain = s.density / (1.0 - s.porosity);
+            if grain <= w.density {
+                return Err(bad(
+                    "soil.density",
+                    s.density,
+                    format!(
+                        "implies a grain density {grain:.1} kg/m^3 (density / (1 - porosity)) not above water's {}: the soil would float",
+                        w.density
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(p) = &case.sheet_pile {
+        positive("sheet_pile.thickness", p.thickness)?;
+        positive("sheet_pile.embedment", p.embedment)?;
+        let half = p.thickness / 2.0;
+        if !(p.x.is_finite() && p.x - half > 0.0 && p.x + half < case.tank.width) {
+            return Err(bad(
+                "sheet_pile.x",
+                p.x,
+                format!(
+                    "the pile (thickness {}) must lie inside the tank, 0 < x -/+ thickness/2 < {}",
+                    p.thickness, case.tank.width
+                ),
+            ));
+        }
+        let surface = case.soil_surface_at(p.x).ok_or_else(|| {
+            bad(
+                "sheet_pile.x",
+                p.x,
+                "no soil region spans the pile: a sheet pile must be embedded in soil",
+            )
+        })?;
+        if !(p.top.is_finite() && p.top > surface && p.top <= case.tank.height) {
+            return Err(bad(
+                "sheet_pile.top",
+                p.top,
+                format!(
+                    "must lie above the soil surface ({surface} m) and at most the tank height ({} m)",
+                    case.tank.height
+                ),
+            ));
+        }
+        if p.embedment >= surface - 2.0 * res.dx {
+            return Err(bad(
+                "sheet_pile.embedment",
+                p.embedment,
+                format!(
+                    "must leave at least 2 dx of soil under the pile tip (soil depth {surface} m)"
+                ),
+            ));
+        }
+        if p.thickness < 0.5 * res.dx {
+            return Err(bad(
+                "sheet_pile.thickness",
+                p.thickness,
+                format!("must be at least dx/2 = {} m", 0.5 * res.dx),
+            ));
+        }
+    }
+    let run = &case.run;
+    positive("run.t_end", run.t_end)?;
+    positive("run.output_interval", run.output_interval)?;
+    non_negative("run.frame_every", run.frame_every)?;
+    in_open("run.cfl", run.cfl, 0.0, 1.0, "")?;
+    if let Some([a, b]) = case.diagnostics.level_probes {
+        for (i, x) in [a, b].into_iter().enumerate() {
+            if !(x.is_finite() && x > 0.0 && x < case.tank.width) {
+                return Err(bad(
+                    &format!("diagnostics.level_probes[{i}]"),
+                    x,
+                    format!("must lie inside the tank, 0 < x < {}", case.tank.width),
+                ));
+            }
+        }
+    }
+    let n = estimate_particles(case);
+    if n > run.max_particles as f64 {
+        return Err(bad(
+            "resolution.dx",
+            res.dx,
+            format!(
+                "would need about {:.0} particles, over run.max_particles = {}: use a larger dx or raise run.max_particles",
+                n, run.max_particles
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,225 @@
+//! The case file as written by the user (TOML, SI units). Every field is documented in the
+//! README's "Case format" section; unknown keys are refused (`deny_unknown_fields`) so that a
+//! misspelt key is an error rather than a silently ignored default.
+
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    /// Short name, used in outputs.
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub tank: Tank,
+    pub resolution: Resolution,
+    /// Magnitude of gravity [m/s^2], acting along -y.
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    pub water: Option<Water>,
+    pub soil: Option<Soil>,
+    pub sheet_pile: Option<SheetPile>,
+    pub run: Run,
+    #[serde(default)]
+    pub diagnostics: Diagnostics,
+}
+
+/// Interior of the tank: x in [0, width], y in [0, height]. Walls are outside it.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tank {
+    pub width: f64,
+    pub height: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Initial particle spacing [m].
+    pub dx: f64,
+    /// Smoothing length over spacing; kernel support is 2h.
+    #[serde(default = "default_h_over_dx")]
+    pub h_over_dx: f64,
+    /// Number of staggered boundary-particle layers behind each wall.
+    #[serde(default = "default_boundary_layers")]
+    pub boundary_layers: u32,
+}
+
+/// An axis-aligned rectangle `x = [x0, x1]`, `y = [y0, y1]` [m].
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Water {
+    /// Reference density rho_0 [kg/m^3] (eq. 16).
+    #[serde(default = "default_water_density")]
+    pub density: f64,
+    /// Dynamic viscosity mu [Pa s] (eq. 11).
+    #[serde(default = "default_water_viscosity")]
+    pub viscosity: f64,
+    /// Tait exponent lambda (eq. 16).
+    #[serde(default = "default_tait_exponent")]
+    pub tait_exponent: f64,
+    /// Explicit speed of sound c0 [m/s]; if absent, B follows eq. 17 with `speed_factor`.
+    pub sound_speed: Option<f64>,
+    /// c0 = speed_factor * sqrt(2 g H) (eq. 17 has 100 V^2, i.e. a factor 10).
+    #[serde(default = "default_speed_factor")]
+    pub speed_factor: f64,
+    /// Monaghan artificial viscosity alpha and beta (eq. 28) for water pairs.
+    #[serde(default = "default_water_alpha")]
+    pub alpha: f64,
+    #[serde(default)]
+    pub beta: f64,
+    /// Rectangles filled with water (may overlap soil: saturated soil).
+    pub regions: Vec<Region>,
+}
+
+/// Bulk modulus choice for the soil Hooke pressure (eq. 19): "paper" (K = 50 rho0 g Hmax),
+/// "elastic" (K = E / (3 (1 - 2 nu))) or an explicit value in Pa.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum BulkModulus {
+    Named(String),
+    Value(f64),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Soil {
+    /// Density of the soil phase [kg/m^3]: mass of grains per unit total volume, (1 - n) rho_grain.
+    pub density: f64,
+    /// Young's modulus E [Pa].
+    pub young_modulus: f64,
+    /// Poisson's ratio nu, in (0, 0.5).
+    pub poisson_ratio: f64,
+    /// Cohesion c [Pa].
+    #[serde(default)]
+    pub cohesion: f64,
+    /// Angle of internal friction phi [degrees], in (0, 90).
+    pub friction_angle: f64,
+    /// Porosity n, in (0, 1).
+    #[serde(default = "default_porosity")]
+    pub porosity: f64,
+    /// Permeability (hydraulic conductivity) k [m/s] (eq. 25).
+    #[serde(default = "default_permeability")]
+    pub permeability: f64,
+    #[serde(default = "default_bulk_modulus")]
+    pub bulk_modulus: BulkModulus,
+    /// Multiplies E (and K when K is "elastic") to soften the soil: the usual, documented
+    /// acceleration of SPH soil models. 1 = the given stiffness.
+    #[serde(default = "one")]
+    pub stiffness_scale: f64,
+    /// Monaghan artificial viscosity alpha and beta (eq. 28) for soil pairs.
+    #[serde(default = "default_soil_alpha")]
+    pub alpha: f64,
+    #[serde(default = "default_soil_beta")]
+    pub beta: f64,
+    /// Hold the soil in place (a porous grid): soil particles never move.
+    #[serde(default)]
+    pub held: bool,
+    /// Coupling form: "mixture" (default) or "paper"; see README "Soil-water coupling".
+    #[serde(default = "default_coupling")]
+    pub coupling: String,
+    pub regions: Vec<Region>,
+}
+
+/// A rigid sheet pile: a vertical plate centred on `x`, from `top` down to `embedment` below
+/// the soil surface.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SheetPile {
+    pub x: f64,
+    pub thickness: f64,
+    pub top: f64,
+    pub embedment: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    /// Simulated end time [s].
+    pub t_end: f64,
+    /// Interval between rows of series.csv [s].
+    #[serde(default = "default_output_interval")]
+    pub output_interval: f64,
+    /// Interval between rendered frames [s]; 0 = none.
+    #[serde(default)]
+    pub frame_every: f64,
+    /// Courant number of the CFL time-step limit.
+    #[serde(default = "default_cfl")]
+    pub cfl: f64,
+    /// Refuse cases with more particles than this.
+    #[serde(default = "default_max_particles")]
+    pub max_particles: u64,
+    /// Optional cap on the number of steps (0 = none).
+    #[serde(default)]
+    pub max_steps: u64,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Diagnostics {
+    /// x positions [m] of the upstream and downstream water-level probes. Defaults: the middle
+    /// of each side of the sheet pile when there is one, none otherwise.
+    pub level_probes: Option<[f64; 2]>,
+}
+
+fn default_gravity() -> f64 {
+    9.81
+}
+fn default_h_over_dx() -> f64 {
+    1.3
+}
+fn default_boundary_layers() -> u32 {
+    3
+}
+fn default_water_density() -> f64 {
+    1000.0
+}
+fn default_water_viscosity() -> f64 {
+    1.0e-3
+}
+fn default_tait_exponent() -> f64 {
+    7.0
+}
+fn default_speed_factor() -> f64 {
+    10.0
+}
+fn default_water_alpha() -> f64 {
+    0.05
+}
+fn default_porosity() -> f64 {
+    0.35
+}
+fn default_permeability() -> f64 {
+    5.0e-4
+}
+fn default_bulk_modulus() -> BulkModulus {
+    BulkModulus::Named("elastic".into())
+}
+fn one() -> f64 {
+    1.0
+}
+fn default_soil_alpha() -> f64 {
+    0.1
+}
+fn default_soil_beta() -> f64 {
+    0.1
+}
+fn default_coupling() -> String {
+    "mixture".into()
+}
+fn default_output_interval() -> f64 {
+    0.01
+}
+fn default_cfl() -> f64 {
+    0.2
+}
+fn default_max_particles() -> u64 {
+    4_000_000
+}

@@ -1,0 +1,107 @@
+//! Neighbour search: a uniform grid with cell size = kernel support, built each stage by a
+//! counting sort in three passes that the GPU mirrors one for one (hash/count, scan,
+//! scatter). Inside a cell particles are in ascending index order, so every gather visits
+//! neighbours in one fixed order on every backend.
+
+use crate::physics::Params;
+use glam::Vec2;
+
+#[derive(Debug, Clone, Default)]
+pub struct Grid {
+    /// Linear cell index of every particle.
+    pub cell_of: Vec<u32>,
+    /// Particles per cell.
+    pub count: Vec<u32>,
+    /// Exclusive prefix sum of `count`, with the total appended (len = cells + 1).
+    pub start: Vec<u32>,
+    /// Particle indices in cell order.
+    pub sorted: Vec<u32>,
+}
+
+/// Cell coordinates of a position, clamped into the grid.
+#[inline]
+pub fn cell_coords(x: Vec2, p: &Params) -> (i32, i32) {
+    let cx = ((x.x - p.grid_x0) / p.cell_size).floor() as i32;
+    let cy = ((x.y - p.grid_y0) / p.cell_size).floor() as i32;
+    (
+        cx.clamp(0, p.grid_nx as i32 - 1),
+        cy.clamp(0, p.grid_ny as i32 - 1),
+    )
+}
+
+/// Pass 1 (hash/count): the cell of each particle and the number of particles per cell.
+pub fn count_cells(pos: &[Vec2], p: &Params, grid: &mut Grid) {
+    let cells = (p.grid_nx * p.grid_ny) as usize;
+    grid.count.clear();
+    grid.count.resize(cells, 0);
+    grid.cell_of.resize(pos.len(), 0);
+    for (i, &x) in pos.iter().enumerate() {
+        let (cx, cy) = cell_coords(x, p);
+        let c = (cy as u32 * p.grid_nx + cx as u32) as usize;
+        grid.cell_of[i] = c as u32;
+        grid.count[c] += 1;
+    }
+}
+
+/// Pass 2 (scan): exclusive prefix sum of the counts.
+pub fn exclusive_scan(count: &[u32], start: &mut Vec<u32>) {
+    start.clear();
+    start.reserve(count.len() + 1);
+    let mut acc = 0u32;
+    for &c in count {
+        start.push(acc);
+        acc += c;
+    }
+    start.push(acc);
+}
+
+/// Pass 3 (scatter): particle indices into cell order, ascending index inside a cell.
+pub fn scatter(grid: &mut Grid) {
+    let mut cursor: Vec<u32> = grid.start[..grid.count.len()].to_vec();
+    grid.sorted.resize(grid.cell_of.len(), 0);
+    for (i, &c) in grid.cell_of.iter().enumerate() {
+        let slot = &mut cursor[c as usize];
+        grid.sorted[*slot as usize] = i as u32;
+        *slot += 1;
+    }
+}
+
+impl Grid {
+    /// All three passes.
+    pub fn build(&mut self, pos: &[Vec2], p: &Params) {
+        count_cells(pos, p, self);
+        let mut start = std::mem::take(&mut self.start);
+        exclusive_scan(&self.count, &mut start);
+        self.start = start;
+        scatter(self);
+    }
+
+    /// Call `f(j, x_i - x_j, r^2)` for every particle j within the kernel support of `xi`
+    /// (including i itself), visiting the 3x3 cells row by row in cell order.
+    #[inline]
+    pub fn for_each_neighbour(
+        &self,
+        xi: Vec2,
+        pos: &[Vec2],
+        p: &Params,
+        mut f: impl FnMut(usize, Vec2, f32),
+    ) {
+        let (cx, cy) = cell_coords(xi, p);
+        let s2 = p.support * p.support;
+        let nx = p.grid_nx as i32;
+        for yy in (cy - 1).max(0)..=(cy + 1).min(p.grid_ny as i32 - 1) {
+            let row = yy * nx;
+            let c0 = (row + (cx - 1).max(0)) as usize;
+            let c1 = (row + (cx + 1).min(nx - 1)) as usize;
+            // Cells of one row are contiguous in `sorted`.
+            for &j in &self.sorted[self.start[c0] as usize..self.start[c1 + 1] as usize] {
+                let j = j as usize;
+                let d = xi - pos[j];
+                let r2 = d.dot(d);
+                if r2 < s2 {
+                    f(j, d, r2);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,100 @@
+//! Predictor-corrector time integration (eqs. 31-35), in the standard form of Monaghan
+//! (1989, J. Comput. Phys. 82, the paper's ref. 23), since eq. 33's position update is
+//! garbled in the text:
+//!   predictor:  phi^{n+1/2} = phi^n + dt/2 F(y^n),         x^{n+1/2} = x^n + dt/2 v^n
+//!   corrector:  phi^{n+1/2} = phi^n + dt/2 F(y^{n+1/2}),   x^{n+1/2} = x^n + dt/2 v^{n+1/2}
+//!   final:      phi^{n+1} = 2 phi^{n+1/2} - phi^n
+//! for phi in (v, rho, S). After each stage the EOS gives the pressures (32, 35) and the
+//! soil stress is returned to the Mohr-Coulomb cap. Boundary particles do not move; their
+//! densities integrate and are kept at or above the reference density (no suction walls).
+
+use super::Rates;
+use crate::physics::{
+    hooke_pressure, is_boundary, mohr_coulomb_return, tait_pressure, Params, KIND_SOIL,
+    KIND_WATER,
+};
+use crate::state::State;
+use rayon::prelude::*;
+
+/// Which stage: the predictor starts from y^n with F(y^n); the corrector starts from y^n
+/// with F(y^{n+1/2}) and finishes the step.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Stage {
+    Predictor,
+    Corrector,
+}
+
+/// Advance `out` from `n` (the state at the start of the step) with rates `r`.
+pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &mut State) {
+    let half = 0.5 * dt;
+    let held = p.soil_held != 0;
+    out.pos
+        .par_iter_mut()
+        .zip(out.vel.par_iter_mut())
+        .zip(out.rho.par_iter_mut())
+        .zip(out.rho_s.par_iter_mut())
+        .zip(out.stress.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((((x, v), rho), rho_s), s))| {
+            let k = n.kind[i];
+            if is_boundary(k) {
+                let (r0, r1) = match stage {
+                    Stage::Predictor => (n.rho[i] + half * r.drho[i], n.rho_s[i] + half * r.drho_s[i]),
+                    Stage::Corrector => (n.rho[i] + dt * r.drho[i], n.rho_s[i] + dt * r.drho_s[i]),
+                };
+                *rho = r0.max(p.rho0_w);
+                *rho_s = r1.max(p.rho0_s);
+                return;
+            }
+            if k == KIND_SOIL && held {
+                return;
+            }
+            let a = r.acc[i];
+            let ds = r.dstress[i];
+            let sn = n.stress[i];
+            match stage {
+                Stage::Predictor => {
+                    *v = n.vel[i] + a * half;
+                    *x = n.pos[i] + n.vel[i] * half;
+                    *rho = n.rho[i] + half * r.drho[i];
+                    for c in 0..4 {
+                        s[c] = sn[c] + half * ds[c];
+                    }
+                }
+                Stage::Corrector => {
+                    let v_half = n.vel[i] + a * half;
+                    *x = n.pos[i] + v_half * dt;
+                    *v = n.vel[i] + a * dt;
+                    *rho = n.rho[i] + dt * r.drho[i];
+                    for c in 0..4 {
+                        s[c] = sn[c] + dt * ds[c];
+                    }
+                }
+            }
+        });
+    eos_all(out, p);
+}
+
+/// Equations of state (16, 19) for every particle and the Mohr-Coulomb return of the soil
+/// deviatoric stress.
+pub fn eos_all(st: &mut State, p: &Params) {
+    let kind = &st.kind;
+    let rho = &st.rho;
+    let rho_s = &st.rho_s;
+    st.pressure
+        .par_iter_mut()
+        .zip(st.pressure_s.par_iter_mut())
+        .zip(st.stress.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((pr, pr_s), s))| match kind[i] {
+            KIND_WATER => *pr = tait_pressure(rho[i], p),
+            KIND_SOIL => {
+                *pr = hooke_pressure(rho[i], p);
+                *s = mohr_coulomb_return(*s, *pr, p);
+            }
+            _ => {
+                *pr = if p.tait_b > 0.0 { tait_pressure(rho[i], p) } else { 0.0 };
+                *pr_s = if p.bulk_k > 0.0 { hooke_pressure(rho_s[i], p) } else { 0.0 };
+            }
+        });
+}

@@ -1,0 +1,163 @@
+//! The CPU reference solver: the same passes, with the same names and in the same order, as
+//! the WGSL shaders. Parallel over particles with rayon; every sum is a gather in a fixed
+//! neighbour order, so results do not depend on the thread count.
+//!
+//! One step (predictor-corrector, eqs. 31-35):
+//!   grid -> density_rate -> strain_rate -> stress_rate -> momentum -> time_step ->
+//!   integrate(Predictor) -> grid -> density_rate -> strain_rate -> stress_rate ->
+//!   momentum -> integrate(Corrector)
+//! with the EOS and the Mohr-Coulomb return at the end of each integrate.
+
+pub mod density;
+pub mod grid;
+pub mod integrate;
+pub mod momentum;
+pub mod strain_rate;
+pub mod stress;
+pub mod timestep;
+
+use crate::physics::{Params, KIND_NAMES};
+use crate::state::State;
+use glam::Vec2;
+use integrate::Stage;
+
+/// Rates and per-stage auxiliaries of every particle.
+#[derive(Debug, Clone, Default)]
+pub struct Rates {
+    pub drho: Vec<f32>,
+    pub drho_s: Vec<f32>,
+    /// Velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy].
+    pub grad_v: Vec<[f32; 4]>,
+    /// Pore-water pressure interpolated at soil particles.
+    pub pore_p: Vec<f32>,
+    pub dstress: Vec<[f32; 4]>,
+    pub acc: Vec<Vec2>,
+}
+
+impl Rates {
+    pub fn new(n: usize) -> Rates {
+        Rates {
+            drho: vec![0.0; n],
+            drho_s: vec![0.0; n],
+            grad_v: vec![[0.0; 4]; n],
+            pore_p: vec![0.0; n],
+            dstress: vec![[0.0; 4]; n],
+            acc: vec![Vec2::ZERO; n],
+        }
+    }
+}
+
+/// A run that must stop: the state became non-physical.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum StepError {
+    #[error("step {step}, t = {time:.6} s: {kind} particle {id} has a non-finite {field} (the run blew up; try a smaller run.cfl or dx)")]
+    NonFinite {
+        step: u64,
+        time: f64,
+        id: usize,
+        kind: &'static str,
+        field: &'static str,
+    },
+    #[error("step {step}, t = {time:.6} s: {kind} particle {id} left the tank at ({x:.4}, {y:.4}) m")]
+    LeftTank {
+        step: u64,
+        time: f64,
+        id: usize,
+        kind: &'static str,
+        x: f32,
+        y: f32,
+    },
+}
+
+pub struct CpuSolver {
+    pub params: Params,
+    pub state: State,
+    /// State at the start of the step (y^n), kept for the corrector.
+    start: State,
+    pub rates: Rates,
+    pub grid: grid::Grid,
+    pub time: f64,
+    pub steps: u64,
+    pub last_dt: f32,
+    phases: (bool, bool),
+}
+
+impl CpuSolver {
+    pub fn new(params: Params, state: State) -> CpuSolver {
+        let n = state.len();
+        let phases = timestep::phases(&state);
+        CpuSolver {
+            params,
+            start: state.clone(),
+            state,
+            rates: Rates::new(n),
+            grid: grid::Grid::default(),
+            time: 0.0,
+            steps: 0,
+            last_dt: 0.0,
+            phases,
+        }
+    }
+
+    /// All rates of `state` (grid, density, strain rate, stress rate, momentum).
+    pub fn compute_rates(state: &State, grid: &mut grid::Grid, p: &Params, rates: &mut Rates) {
+        grid.build(&state.pos, p);
+        density::density_rate(state, grid, p, rates);
+        strain_rate::strain_rate(state, grid, p, rates);
+        stress::stress_rate(state, p, rates);
+        momentum::momentum(state, grid, p, rates);
+    }
+
+    /// One predictor-corrector step; the time step is chosen from the rates at y^n, capped
+    /// by `dt_cap` (to land on output times). Returns the dt used.
+    pub fn step(&mut self, dt_cap: f64) -> Result<f32, StepError> {
+        let p = self.params;
+        Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+        let dt = timestep::time_step(&self.state, &self.rates, &p, self.phases).min(dt_cap as f32);
+        // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
+        // does not write (boundary positions, held soil) keep their y^n values.
+        self.start.clone_from(&self.state);
+        integrate::integrate(&self.start, &self.rates, dt, Stage::Predictor, &p, &mut self.state);
+        Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+        integrate::integrate(&self.start, &self.rates, dt, Stage::Corrector, &p, &mut self.state);
+        self.time += dt as f64;
+        self.steps += 1;
+        self.last_dt = dt;
+        self.check()?;
+        Ok(dt)
+    }
+
+    /// Stop at the first non-finite value or particle outside the tank (plus its walls).
+    pub fn check(&self) -> Result<(), StepError> {
+        check_state(&self.state, &self.params, self.steps, self.time)
+    }
+}
+
+/// The checks of `CpuSolver::check`, usable on any backend's read-back state.
+pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), StepError> {
+    // The grid spans the tank, its walls and a margin; outside it a particle has left.
+    let x1 = p.grid_x0 + p.grid_nx as f32 * p.cell_size;
+    let y1 = p.grid_y0 + p.grid_ny as f32 * p.cell_size;
+    for i in 0..st.len() {
+        let kind = KIND_NAMES[st.kind[i] as usize];
+        let x = st.pos[i];
+        let bad_field = if !x.is_finite() {
+            Some("position")
+        } else if !st.vel[i].is_finite() {
+            Some("velocity")
+        } else if !st.rho[i].is_finite() || !st.pressure[i].is_finite() {
+            Some("density")
+        } else if !st.stress[i].iter().all(|v| v.is_finite()) {
+            Some("stress")
+        } else {
+            None
+        };
+        if let Some(field) = bad_field {
+            return Err(StepError::NonFinite { step, time, id: i, kind, field });
+        }
+        if x.x < p.grid_x0 || x.x > x1 || x.y < p.grid_y0 || x.y > y1 {
+            return Err(StepError::LeftTank { step, time, id: i, kind, x: x.x, y: x.y });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,47 @@
+//! Variable time step (Monaghan 1989): the smallest of the CFL limit
+//! cfl h / (c_max + |v|_max), the force limit 0.25 sqrt(h / |a|_max), the viscous limit
+//! 0.125 h^2 / nu and the explicit-drag limit 1 / (drag_w/rho_w + drag_s/rho_s).
+
+use super::Rates;
+use crate::physics::{is_boundary, Params, KIND_SOIL, KIND_WATER};
+use crate::state::State;
+use rayon::prelude::*;
+
+/// Largest |v| and |a| over moving particles.
+pub fn max_speed_accel(st: &State, r: &Rates) -> (f32, f32) {
+    (0..st.len())
+        .into_par_iter()
+        .filter(|&i| !is_boundary(st.kind[i]))
+        .map(|i| (st.vel[i].length(), r.acc[i].length()))
+        .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)))
+}
+
+/// The constant limits of a case (viscous and drag), from Params.
+pub fn constant_limit(p: &Params, has_water: bool, has_soil: bool) -> f32 {
+    let mut dt = f32::INFINITY;
+    if has_water && p.mu_w > 0.0 {
+        dt = dt.min(0.125 * p.h * p.h * p.rho0_w / p.mu_w);
+    }
+    if has_water && has_soil && p.drag_w > 0.0 {
+        let rate_s = if p.soil_held != 0 { 0.0 } else { p.drag_s / p.rho0_s };
+        dt = dt.min(1.0 / (p.drag_w / p.rho0_w + rate_s));
+    }
+    dt
+}
+
+/// Phases present in a state: (water, soil).
+pub fn phases(st: &State) -> (bool, bool) {
+    (st.kind.contains(&KIND_WATER), st.kind.contains(&KIND_SOIL))
+}
+
+pub fn time_step(st: &State, r: &Rates, p: &Params, (has_water, has_soil): (bool, bool)) -> f32 {
+    let (vmax, amax) = max_speed_accel(st, r);
+    let c = if has_water { p.c_w } else { 0.0 }.max(if has_soil { p.c_s } else { 0.0 });
+    let dt_cfl = p.cfl * p.h / (c + vmax);
+    let dt_force = if amax > 0.0 {
+        0.25 * (p.h / amax).sqrt()
+    } else {
+        f32::INFINITY
+    };
+    dt_cfl.min(dt_force).min(constant_limit(p, has_water, has_soil))
+}

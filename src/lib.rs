@@ -1,0 +1,9 @@
+//! seepsph: two-phase soil-water WC-SPH (weakly compressible smoothed particle
+//! hydrodynamics) for seepage failure behind a sheet pile. See README.md.
+
+pub mod case;
+pub mod cpu;
+pub mod output;
+pub mod physics;
+pub mod sim;
+pub mod state;

@@ -1,0 +1,201 @@
+//! seepsph command line. Exit codes: 0 ok, 1 failed run, 2 bad input.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use seepsph::case::{self, CaseFile, Overrides};
+use seepsph::cpu::CpuSolver;
+use seepsph::physics::{Derived, KIND_NAMES};
+use seepsph::sim::{self, RunLimits};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "seepsph", version, about = "Two-phase soil-water SPH: seepage failure behind a sheet pile")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum, Debug)]
+enum Backend {
+    /// The rayon CPU reference solver.
+    Cpu,
+}
+
+#[derive(clap::Args, Clone)]
+struct CaseArgs {
+    /// Case file (TOML), e.g. cases/kodaka2001.toml
+    case: PathBuf,
+    /// Particle spacing [m], overriding resolution.dx (geometry unchanged).
+    #[arg(long)]
+    dx: Option<f64>,
+    /// Simulated end time [s], overriding run.t_end.
+    #[arg(long)]
+    t_end: Option<f64>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Parse and validate a case; print derived constants, time step and particle counts.
+    Check {
+        #[command(flatten)]
+        args: CaseArgs,
+    },
+    /// Run a case and write summary.json and series.csv into --out.
+    Run {
+        #[command(flatten)]
+        args: CaseArgs,
+        /// Output folder (default runs/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Solver backend.
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        /// Run exactly this many steps (overrides the end time).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Interval between frames [s], overriding run.frame_every.
+        #[arg(long)]
+        frame_every: Option<f64>,
+        /// CPU threads (default: all cores; RAYON_NUM_THREADS also works).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn load_case(args: &CaseArgs, frame_every: Option<f64>) -> Result<CaseFile, case::CaseError> {
+    let mut c = case::load(&args.case)?;
+    c.apply(&Overrides {
+        t_end: args.t_end,
+        dx: args.dx,
+        frame_every,
+    });
+    case::validate(&c)?;
+    Ok(c)
+}
+
+fn print_check(c: &CaseFile, path: &Path) {
+    let setup = sim::setup(c);
+    let d: &Derived = &setup.derived;
+    println!("case            {} ({})", c.name, path.display());
+    if !c.description.is_empty() {
+        println!("                {}", c.description);
+    }
+    println!(
+        "resolution      dx = {} m, h = {:.5} m (h/dx = {}), support 2h = {:.5} m, {} wall layers",
+        c.resolution.dx, d.h, c.resolution.h_over_dx, d.support, c.resolution.boundary_layers
+    );
+    if c.water.is_some() {
+        println!("water           c0 = {:.3} m/s, Tait B = {:.4e} Pa", d.c_water, d.tait_b);
+    }
+    if let Some(s) = &c.soil {
+        println!(
+            "soil            E used = {:.4e} Pa (stiffness_scale {}), G = {:.4e} Pa, K = {:.4e} Pa ({})",
+            d.young_modulus_used, d.stiffness_scale, d.shear_modulus, d.bulk_modulus, d.bulk_modulus_rule
+        );
+        println!(
+            "                c_soil = {:.3} m/s, grain density = {:.1} kg/m^3, porosity {}, k = {} m/s",
+            d.c_soil, d.grain_density, s.porosity, s.permeability
+        );
+        if c.water.is_some() {
+            println!(
+                "                coupling {}: submerged unit weight = {:.1} N/m^3, critical gradient i_c = {:.4}",
+                d.coupling, d.submerged_unit_weight, d.critical_gradient
+            );
+        }
+    }
+    println!(
+        "time step       dt0 = {:.4e} s (CFL {:.4e}, viscous {:.4e}, drag {:.4e})",
+        d.dt_initial, d.dt_cfl, d.dt_viscous, d.dt_drag
+    );
+    let est = (c.run.t_end / d.dt_initial).ceil();
+    println!("run             t_end = {} s: about {est:.0} steps at dt0", c.run.t_end);
+    let counts = setup.state.counts();
+    let list: Vec<String> = KIND_NAMES
+        .iter()
+        .zip(counts)
+        .map(|(n, k)| format!("{n} {k}"))
+        .collect();
+    println!("particles       {} (total {})", list.join(", "), setup.state.len());
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    match cli.cmd {
+        Cmd::Check { args } => match load_case(&args, None) {
+            Ok(c) => {
+                print_check(&c, &args.case);
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::Run {
+            args,
+            out,
+            backend,
+            steps,
+            frame_every,
+            threads,
+        } => {
+            let c = match load_case(&args, frame_every) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            if let Some(n) = threads {
+                if n == 0 {
+                    eprintln!("error: `--threads` = 0: must be at least 1");
+                    return ExitCode::from(2);
+                }
+                let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+            }
+            if steps == Some(0) {
+                eprintln!("error: `--steps` = 0: must be at least 1");
+                return ExitCode::from(2);
+            }
+            let out = out.unwrap_or_else(|| sim::default_out(&c));
+            let setup = sim::setup(&c);
+            let params = setup.params;
+            let mut solver = match backend {
+                Backend::Cpu => CpuSolver::new(params, setup.state),
+            };
+            let limits = RunLimits {
+                t_end: c.run.t_end,
+                max_steps: steps.unwrap_or(c.run.max_steps),
+            };
+            let progress = std::io::stderr().is_terminal();
+            match sim::run(&c, &args.case, &mut solver, setup.derived, &params, limits, &out, progress) {
+                Ok(r) => {
+                    let s = &r.summary;
+                    println!(
+                        "{}: {} steps to t = {:.4} s in {:.2} s ({:.3e} particle-steps/s, {} particles) -> {}",
+                        s.case,
+                        s.steps,
+                        s.t_end,
+                        s.wall_s,
+                        s.particle_steps_per_s,
+                        s.particles.total,
+                        out.display()
+                    );
+                    match r.error {
+                        None => ExitCode::SUCCESS,
+                        Some(e) => {
+                            eprintln!("error: run failed: {e}");
+                            ExitCode::from(1)
+                        }
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: writing outputs in {}: {e}", out.display());
+                    ExitCode::from(1)
+                }
+            }
+        }
+    }
+}

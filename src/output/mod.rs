@@ -1,0 +1,151 @@
+//! Output files of a run (README "Outputs"): summary.json and series.csv. Files that a
+//! reader could take as whole are written atomically (temporary file + rename).
+
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Write `bytes` to `path` through a temporary file in the same folder and a rename, so a
+/// reader never sees a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// The columns of series.csv, in order. Kept stable: scripts read them by name.
+pub const SERIES_COLUMNS: &[&str] = &[
+    "t",
+    "dt",
+    "step",
+    "ke_water",
+    "ke_soil",
+    "vmax_water",
+    "vmax_soil",
+    "mass_water",
+    "mass_soil",
+    "n_water",
+    "n_soil",
+    "level_up",
+    "level_down",
+    "head_difference",
+    "uplift",
+];
+
+/// One row of series.csv. Quantities a case does not define are NaN (written `nan`).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct SeriesRow {
+    pub t: f64,
+    pub dt: f64,
+    pub step: u64,
+    pub ke_water: f64,
+    pub ke_soil: f64,
+    pub vmax_water: f64,
+    pub vmax_soil: f64,
+    pub mass_water: f64,
+    pub mass_soil: f64,
+    pub n_water: u64,
+    pub n_soil: u64,
+    pub level_up: f64,
+    pub level_down: f64,
+    pub head_difference: f64,
+    pub uplift: f64,
+}
+
+impl SeriesRow {
+    pub fn csv(&self) -> String {
+        let f = |v: f64| {
+            if v.is_finite() {
+                format!("{v:.9e}")
+            } else {
+                "nan".to_string()
+            }
+        };
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            f(self.t),
+            f(self.dt),
+            self.step,
+            f(self.ke_water),
+            f(self.ke_soil),
+            f(self.vmax_water),
+            f(self.vmax_soil),
+            f(self.mass_water),
+            f(self.mass_soil),
+            self.n_water,
+            self.n_soil,
+            f(self.level_up),
+            f(self.level_down),
+            f(self.head_difference),
+            f(self.uplift),
+        )
+    }
+}
+
+/// series.csv, appended row by row and flushed each row so a killed run keeps its rows.
+pub struct SeriesWriter {
+    file: std::io::BufWriter<std::fs::File>,
+}
+
+impl SeriesWriter {
+    pub fn create(path: &Path) -> std::io::Result<SeriesWriter> {
+        let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(file, "{}", SERIES_COLUMNS.join(","))?;
+        Ok(SeriesWriter { file })
+    }
+
+    pub fn write(&mut self, row: &SeriesRow) -> std::io::Result<()> {
+        self.file.write_all(row.csv().as_bytes())?;
+        self.file.flush()
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Counts {
+    pub water: usize,
+    pub soil: usize,
+    pub wall: usize,
+    pub pile: usize,
+    pub total: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Adapter {
+    pub name: String,
+    pub backend: String,
+}
+
+/// summary.json (README "Outputs" documents every field).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub case: String,
+    pub case_file: String,
+    pub backend: String,
+    pub adapter: Adapter,
+    pub threads: usize,
+    pub particles: Counts,
+    pub dx: f64,
+    pub h: f64,
+    pub steps: u64,
+    pub t_end: f64,
+    pub wall_s: f64,
+    pub particle_steps_per_s: f64,
+    pub dt_min: f64,
+    pub dt_max: f64,
+    pub status: String,
+    pub derived: crate::physics::Derived,
+    pub failure: Option<serde_json::Value>,
+}
+
+impl Summary {
+    pub fn write(&self, dir: &Path) -> std::io::Result<PathBuf> {
+        let path = dir.join("summary.json");
+        let text = serde_json::to_string_pretty(self).expect("summary serialises");
+        write_atomic(&path, text.as_bytes())?;
+        Ok(path)
+    }
+}

@@ -1,0 +1,28 @@
+//! Quintic Wendland kernel in 2D (eq. 5): W(q) = alpha_d (1 - q/2)^4 (2q + 1), 0 <= q <= 2,
+//! q = r/h, alpha_d = 7 / (4 pi h^2). The GPU's common.wgsl carries the same two functions.
+
+use super::Params;
+
+/// W(r) for r^2 = `r2`; zero outside the support.
+#[inline]
+pub fn wendland_w(r2: f32, p: &Params) -> f32 {
+    let q = r2.sqrt() / p.h;
+    if q >= 2.0 {
+        return 0.0;
+    }
+    let t = 1.0 - 0.5 * q;
+    let t2 = t * t;
+    p.alpha_d * t2 * t2 * (2.0 * q + 1.0)
+}
+
+/// The factor F with grad_i W_ij = F * (x_i - x_j): dW/dr / r = -5 alpha_d (1 - q/2)^3 / h^2.
+/// Written without 1/r so it is finite (and the gradient zero) for coincident particles.
+#[inline]
+pub fn wendland_grad_factor(r2: f32, p: &Params) -> f32 {
+    let q = r2.sqrt() / p.h;
+    if q >= 2.0 {
+        return 0.0;
+    }
+    let t = 1.0 - 0.5 * q;
+    -5.0 * p.alpha_d * t * t * t / (p.h * p.h)
+}

@@ -1,0 +1,319 @@
+//! A run from a validated case to its output files: particles, the solver, the diagnostic
+//! series, the progress bar and the summary. Backend-agnostic through `Solver`.
+
+use crate::case::{geometry, CaseFile};
+use crate::cpu::{CpuSolver, StepError};
+use crate::output::{Adapter, Counts, SeriesRow, SeriesWriter, Summary};
+use crate::physics::{Derived, GridSpec, Params, KIND_SOIL, KIND_WATER};
+use crate::state::State;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What a backend offers the run loop.
+pub trait Solver {
+    /// One step with dt at most `dt_cap`; returns the dt taken.
+    fn step(&mut self, dt_cap: f64) -> Result<f32, StepError>;
+    fn time(&self) -> f64;
+    fn steps(&self) -> u64;
+    /// The current particle state (a read-back on the GPU).
+    fn state(&mut self) -> &State;
+    fn backend(&self) -> &'static str;
+    fn adapter(&self) -> Adapter;
+}
+
+impl Solver for CpuSolver {
+    fn step(&mut self, dt_cap: f64) -> Result<f32, StepError> {
+        CpuSolver::step(self, dt_cap)
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn state(&mut self) -> &State {
+        &self.state
+    }
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn adapter(&self) -> Adapter {
+        Adapter {
+            name: format!("cpu (rayon, {} threads)", rayon::current_num_threads()),
+            backend: "cpu".into(),
+        }
+    }
+}
+
+/// Particles and constants of a case.
+pub struct Setup {
+    pub params: Params,
+    pub state: State,
+    pub derived: Derived,
+}
+
+pub fn setup(case: &CaseFile) -> Setup {
+    let grid = GridSpec::for_case(case);
+    let mut params = Params::from_case(case, grid, 0);
+    let state = geometry::build_particles(case, &params);
+    params.n_particles = state.len() as u32;
+    Setup {
+        params,
+        state,
+        derived: Derived::from_case(case),
+    }
+}
+
+/// Where the diagnostics look: level probes and the heave prism behind the pile.
+pub struct Probes {
+    pub levels: Option<[f64; 2]>,
+    /// Soil particles initially in the D/2-wide, D-deep prism downstream of the pile.
+    pub prism: Vec<usize>,
+    pub dx: f64,
+    pub mass_w: f64,
+    pub mass_s: f64,
+}
+
+impl Probes {
+    pub fn new(case: &CaseFile, st: &State, p: &Params) -> Probes {
+        let levels = case.diagnostics.level_probes.or_else(|| {
+            let pile = case.sheet_pile.as_ref()?;
+            Some([
+                0.5 * (pile.x - 0.5 * pile.thickness),
+                0.5 * (pile.x + 0.5 * pile.thickness + case.tank.width),
+            ])
+        });
+        let mut prism = Vec::new();
+        if let Some([_, x1, _, _]) = geometry::pile_rect(case) {
+            let pl = case.sheet_pile.as_ref().unwrap();
+            let surface = case.soil_surface_at(pl.x).unwrap_or(0.0);
+            let d = pl.embedment;
+            for i in 0..st.len() {
+                let x = st.pos[i];
+                if st.kind[i] == KIND_SOIL
+                    && (x.x as f64) > x1
+                    && (x.x as f64) < x1 + 0.5 * d
+                    && (x.y as f64) > surface - d
+                {
+                    prism.push(i);
+                }
+            }
+        }
+        Probes {
+            levels,
+            prism,
+            dx: case.resolution.dx,
+            mass_w: p.mass_w as f64,
+            mass_s: p.mass_s as f64,
+        }
+    }
+
+    /// Free-surface height at x: the highest water particle within dx of x, plus dx/2.
+    fn level(&self, st: &State, x: f64) -> f64 {
+        let mut top = f64::NAN;
+        for i in 0..st.len() {
+            if st.kind[i] == KIND_WATER && ((st.pos[i].x as f64) - x).abs() < self.dx {
+                let y = st.pos[i].y as f64 + 0.5 * self.dx;
+                if !(top >= y) {
+                    top = y;
+                }
+            }
+        }
+        top
+    }
+
+    pub fn row(&self, st: &State, t: f64, dt: f64, step: u64) -> SeriesRow {
+        let mut r = SeriesRow {
+            t,
+            dt,
+            step,
+            level_up: f64::NAN,
+            level_down: f64::NAN,
+            head_difference: f64::NAN,
+            uplift: f64::NAN,
+            ..Default::default()
+        };
+        for i in 0..st.len() {
+            let v2 = st.vel[i].length_squared() as f64;
+            match st.kind[i] {
+                KIND_WATER => {
+                    r.n_water += 1;
+                    r.ke_water += 0.5 * self.mass_w * v2;
+                    r.vmax_water = r.vmax_water.max(v2.sqrt());
+                }
+                KIND_SOIL => {
+                    r.n_soil += 1;
+                    r.ke_soil += 0.5 * self.mass_s * v2;
+                    r.vmax_soil = r.vmax_soil.max(v2.sqrt());
+                }
+                _ => {}
+            }
+        }
+        r.mass_water = r.n_water as f64 * self.mass_w;
+        r.mass_soil = r.n_soil as f64 * self.mass_s;
+        if let Some([a, b]) = self.levels {
+            r.level_up = self.level(st, a);
+            r.level_down = self.level(st, b);
+            r.head_difference = r.level_up - r.level_down;
+        }
+        if !self.prism.is_empty() {
+            let s: f64 = self
+                .prism
+                .iter()
+                .map(|&i| (st.pos[i].y - st.pos0[i].y) as f64)
+                .sum();
+            r.uplift = s / self.prism.len() as f64;
+        }
+        r
+    }
+}
+
+/// How long to run.
+#[derive(Debug, Clone, Copy)]
+pub struct RunLimits {
+    pub t_end: f64,
+    /// Stop after this many steps (0 = no limit).
+    pub max_steps: u64,
+}
+
+pub struct RunResult {
+    pub summary: Summary,
+    pub error: Option<StepError>,
+}
+
+fn counts(st: &State) -> Counts {
+    let c = st.counts();
+    Counts {
+        water: c[0],
+        soil: c[1],
+        wall: c[2],
+        pile: c[3],
+        total: st.len(),
+    }
+}
+
+/// Run a case with a solver, writing series.csv and summary.json into `out`.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    case: &CaseFile,
+    case_file: &Path,
+    solver: &mut dyn Solver,
+    derived: Derived,
+    params: &Params,
+    limits: RunLimits,
+    out: &Path,
+    progress: bool,
+) -> std::io::Result<RunResult> {
+    std::fs::create_dir_all(out)?;
+    let mut series = SeriesWriter::create(&out.join("series.csv"))?;
+    let probes = Probes::new(case, solver.state(), params);
+    let particles = counts(solver.state());
+    let n_total = particles.total as f64;
+    let interval = case.run.output_interval;
+    series.write(&probes.row(solver.state(), 0.0, 0.0, 0))?;
+    let mut next_out = interval;
+    let bar = if progress {
+        let b = indicatif::ProgressBar::new(if limits.max_steps > 0 {
+            limits.max_steps
+        } else {
+            (limits.t_end * 1e6) as u64
+        });
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30.cyan/blue} {percent:>3}% {msg} ETA {eta}",
+            )
+            .unwrap(),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let t0 = Instant::now();
+    let (mut dt_min, mut dt_max) = (f64::INFINITY, 0.0f64);
+    let mut error = None;
+    let eps = 1e-12;
+    loop {
+        let t = solver.time();
+        let steps = solver.steps();
+        if limits.max_steps > 0 && steps >= limits.max_steps {
+            break;
+        }
+        if limits.max_steps == 0 && t >= limits.t_end - eps {
+            break;
+        }
+        let cap = (next_out - t).min(limits.t_end - t).max(eps);
+        match solver.step(cap) {
+            Ok(dt) => {
+                dt_min = dt_min.min(dt as f64);
+                dt_max = dt_max.max(dt as f64);
+                let t = solver.time();
+                if t >= next_out - 1e-9 * interval {
+                    let n = solver.steps();
+                    let row = probes.row(solver.state(), t, dt as f64, n);
+                    series.write(&row)?;
+                    while next_out <= t + 1e-9 * interval {
+                        next_out += interval;
+                    }
+                }
+                if progress && solver.steps() % 20 == 0 {
+                    let el = t0.elapsed().as_secs_f64();
+                    bar.set_position(if limits.max_steps > 0 {
+                        solver.steps()
+                    } else {
+                        (t * 1e6) as u64
+                    });
+                    bar.set_message(format!(
+                        "t = {:.4} s, {} steps, {:.0} steps/s",
+                        t,
+                        solver.steps(),
+                        solver.steps() as f64 / el.max(1e-9)
+                    ));
+                }
+            }
+            Err(e) => {
+                // Keep the last state in the series so the user sees where it went wrong.
+                let (t, n) = (solver.time(), solver.steps());
+                let row = probes.row(solver.state(), t, 0.0, n);
+                series.write(&row)?;
+                error = Some(e);
+                break;
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let steps = solver.steps();
+    let summary = Summary {
+        case: case.name.clone(),
+        case_file: case_file.display().to_string(),
+        backend: solver.backend().to_string(),
+        adapter: solver.adapter(),
+        threads: rayon::current_num_threads(),
+        particles,
+        dx: case.resolution.dx,
+        h: derived.h,
+        steps,
+        t_end: solver.time(),
+        wall_s: wall,
+        particle_steps_per_s: if wall > 0.0 {
+            n_total * steps as f64 / wall
+        } else {
+            0.0
+        },
+        dt_min: if dt_min.is_finite() { dt_min } else { 0.0 },
+        dt_max,
+        status: match &error {
+            None => "ok".into(),
+            Some(e) => e.to_string(),
+        },
+        derived,
+        failure: None,
+    };
+    summary.write(out)?;
+    Ok(RunResult { summary, error })
+}
+
+/// Default output folder for a case: runs/<name>.
+pub fn default_out(case: &CaseFile) -> PathBuf {
+    PathBuf::from("runs").join(&case.name)
+}

@@ -1,0 +1,64 @@
+//! The particle state, structure of arrays, as the GPU will hold it. Backend-agnostic.
+
+use crate::physics::{is_boundary, KIND_NAMES};
+use glam::Vec2;
+
+/// Integrated and derived fields of every particle. `rho` is the density of the particle's
+/// own phase; boundary particles are dynamic boundaries for both phases, so they also carry
+/// `rho_s`, their density as seen by the soil (unused, 0, for water and soil particles).
+/// `pressure` / `pressure_s` follow from them by the EOS (eqs. 32, 35) after every stage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct State {
+    pub pos: Vec<Vec2>,
+    pub vel: Vec<Vec2>,
+    pub rho: Vec<f32>,
+    pub rho_s: Vec<f32>,
+    /// Deviatoric stress of soil particles (sxx, syy, sxy, szz), plane strain.
+    pub stress: Vec<[f32; 4]>,
+    pub pressure: Vec<f32>,
+    pub pressure_s: Vec<f32>,
+    pub kind: Vec<u32>,
+    /// Initial positions, for displacement and uplift diagnostics.
+    pub pos0: Vec<Vec2>,
+}
+
+impl State {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    pub fn push(&mut self, pos: Vec2, kind: u32, rho: f32, rho_s: f32, stress: [f32; 4]) {
+        self.pos.push(pos);
+        self.vel.push(Vec2::ZERO);
+        self.rho.push(rho);
+        self.rho_s.push(rho_s);
+        self.stress.push(stress);
+        self.pressure.push(0.0);
+        self.pressure_s.push(0.0);
+        self.kind.push(kind);
+        self.pos0.push(pos);
+    }
+
+    /// Particle counts per kind, in `KIND_NAMES` order.
+    pub fn counts(&self) -> [usize; 4] {
+        let mut c = [0usize; 4];
+        for &k in &self.kind {
+            c[k as usize] += 1;
+        }
+        c
+    }
+
+    /// Counts keyed by kind name, for reports.
+    pub fn counts_named(&self) -> Vec<(&'static str, usize)> {
+        let c = self.counts();
+        KIND_NAMES.iter().copied().zip(c).collect()
+    }
+
+    pub fn n_moving(&self) -> usize {
+        self.kind.iter().filter(|&&k| !is_boundary(k)).count()
+    }
+}
