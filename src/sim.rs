@@ -188,6 +188,7 @@ fn counts(st: &State) -> Counts {
         soil: c[1],
         wall: c[2],
         pile: c[3],
+        grid: c[4],
         total: st.len(),
     }
 }

@@ -1,22 +1,20 @@
 //! The particle state, structure of arrays, as the GPU will hold it. Backend-agnostic.
 
-use crate::physics::{is_boundary, KIND_NAMES};
+use crate::physics::{KIND_NAMES, KIND_SOIL};
 use glam::Vec2;
 
 /// Integrated and derived fields of every particle. `rho` is the density of the particle's
-/// own phase; boundary particles are dynamic boundaries for both phases, so they also carry
-/// `rho_s`, their density as seen by the soil (unused, 0, for water and soil particles).
-/// `pressure` / `pressure_s` follow from them by the EOS (eqs. 32, 35) after every stage.
+/// own phase; boundary particles are dynamic boundaries (paper §6) for the water, so their
+/// `rho` is a water density. `pressure` follows from `rho` by the EOS (eqs. 32, 35) after
+/// every stage: Tait for water and boundaries, Hooke for soil.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct State {
     pub pos: Vec<Vec2>,
     pub vel: Vec<Vec2>,
     pub rho: Vec<f32>,
-    pub rho_s: Vec<f32>,
     /// Deviatoric stress of soil particles (sxx, syy, sxy, szz), plane strain.
     pub stress: Vec<[f32; 4]>,
     pub pressure: Vec<f32>,
-    pub pressure_s: Vec<f32>,
     pub kind: Vec<u32>,
     /// Initial positions, for displacement and uplift diagnostics.
     pub pos0: Vec<Vec2>,
@@ -31,21 +29,19 @@ impl State {
         self.pos.is_empty()
     }
 
-    pub fn push(&mut self, pos: Vec2, kind: u32, rho: f32, rho_s: f32, stress: [f32; 4]) {
+    pub fn push(&mut self, pos: Vec2, kind: u32, rho: f32, stress: [f32; 4]) {
         self.pos.push(pos);
         self.vel.push(Vec2::ZERO);
         self.rho.push(rho);
-        self.rho_s.push(rho_s);
         self.stress.push(stress);
         self.pressure.push(0.0);
-        self.pressure_s.push(0.0);
         self.kind.push(kind);
         self.pos0.push(pos);
     }
 
     /// Particle counts per kind, in `KIND_NAMES` order.
-    pub fn counts(&self) -> [usize; 4] {
-        let mut c = [0usize; 4];
+    pub fn counts(&self) -> [usize; 5] {
+        let mut c = [0usize; 5];
         for &k in &self.kind {
             c[k as usize] += 1;
         }
@@ -59,6 +55,6 @@ impl State {
     }
 
     pub fn n_moving(&self) -> usize {
-        self.kind.iter().filter(|&&k| !is_boundary(k)).count()
+        self.kind.iter().filter(|&&k| k <= KIND_SOIL).count()
     }
 }

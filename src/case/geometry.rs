@@ -7,7 +7,9 @@
 //! (K0 = 1 - sin phi) soil so that a case starts close to rest. Fully deterministic.
 
 use super::{CaseFile, Region};
-use crate::physics::{tait_density, Params, KIND_PILE, KIND_SOIL, KIND_WALL, KIND_WATER};
+use crate::physics::{
+    tait_density, Params, KIND_GRID, KIND_PILE, KIND_SOIL, KIND_WALL, KIND_WATER,
+};
 use crate::state::State;
 use glam::Vec2;
 
@@ -125,7 +127,8 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
             lattice(r, &mut |x, y| {
                 let (mean, dev) = geostatic(case, x, y, p);
                 let rho = soil_density_for(mean, p);
-                st.push(Vec2::new(x as f32, y as f32), KIND_SOIL, rho, 0.0, dev);
+                let kind = if r.held { KIND_GRID } else { KIND_SOIL };
+                st.push(Vec2::new(x as f32, y as f32), kind, rho, dev);
             });
         }
     }
@@ -134,34 +137,29 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
             lattice(r, &mut |x, y| {
                 let pr = hydrostatic_pressure(case, x, y);
                 let rho = tait_density(pr, p) as f32;
-                st.push(Vec2::new(x as f32, y as f32), KIND_WATER, rho, 0.0, [0.0; 4]);
+                st.push(Vec2::new(x as f32, y as f32), KIND_WATER, rho, [0.0; 4]);
             });
         }
     }
-    // Boundary particles start at the pressures of the material beside them, so the case
-    // starts near rest: probe a point just inside the tank (or either side of the pile).
-    let boundary_densities = |probes: &[(f64, f64)]| -> (f32, f32) {
-        let mut pw: f64 = 0.0;
-        let mut ps: f64 = 0.0;
-        for &(x, y) in probes {
-            pw = pw.max(hydrostatic_pressure(case, x, y));
-            if in_soil(case, x, y) {
-                ps = ps.max(geostatic(case, x, y, p).0);
-            }
-        }
-        let rho_w = if case.water.is_some() {
+    // Boundary particles start at the water pressure beside them, so the case starts near
+    // rest: probe a point just inside the tank (or either side of the pile).
+    let boundary_density = |probes: &[(f64, f64)]| -> f32 {
+        let pw = probes
+            .iter()
+            .map(|&(x, y)| hydrostatic_pressure(case, x, y))
+            .fold(0.0, f64::max);
+        if case.water.is_some() {
             tait_density(pw, p) as f32
         } else {
             p.rho0_w
-        };
-        (rho_w, soil_density_for(ps, p))
+        }
     };
     let (w, hgt) = (case.tank.width, case.tank.height);
     let layers = case.resolution.boundary_layers as i64;
     let clamp_in = |x: f64, y: f64| (x.clamp(0.5 * dx, w - 0.5 * dx), y.clamp(0.5 * dx, hgt));
     let push_wall = |st: &mut State, x: f64, y: f64| {
-        let (rw, rs) = boundary_densities(&[clamp_in(x, y)]);
-        st.push(Vec2::new(x as f32, y as f32), KIND_WALL, rw, rs, [0.0; 4]);
+        let rho = boundary_density(&[clamp_in(x, y)]);
+        st.push(Vec2::new(x as f32, y as f32), KIND_WALL, rho, [0.0; 4]);
     };
     // Floor: rows spanning the side walls too, so the corners are closed.
     for k in 0..layers {
@@ -194,8 +192,8 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
             let mut y = yb + 0.5 * (c % 2) as f64 * dx;
             while y <= yt + 1e-9 {
                 let off = 0.5 * pl.thickness + dx;
-                let (rw, rs) = boundary_densities(&[(pl.x - off, y), (pl.x + off, y)]);
-                st.push(Vec2::new(x as f32, y as f32), KIND_PILE, rw, rs, [0.0; 4]);
+                let rho = boundary_density(&[(pl.x - off, y), (pl.x + off, y)]);
+                st.push(Vec2::new(x as f32, y as f32), KIND_PILE, rho, [0.0; 4]);
                 y += dx;
             }
         }

@@ -102,11 +102,33 @@ impl CaseFile {
     }
 }
 
+/// A number as the user would write it: plain for ordinary magnitudes, exponent notation for
+/// very large or small ones (Rust's `Display` would print 1e300 as 301 digits).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if !v.is_finite() || a == 0.0 || (1e-4..1e9).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A computed bound, rounded to 9 significant digits so that float noise (0.2 - 2 * 0.01 =
+/// 0.18000000000000002) does not show in messages.
+fn approx(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return num(v);
+    }
+    let scale = 10f64.powi(8 - v.abs().log10().floor() as i32);
+    let r = (v * scale).round() / scale;
+    num(if r.is_finite() { r } else { v })
+}
+
 fn positive(field: &str, v: f64) -> Result<(), CaseError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(bad(field, v, "must be a finite number > 0"))
+        Err(bad(field, num(v), "must be a finite number > 0"))
     }
 }
 
@@ -114,7 +136,7 @@ fn non_negative(field: &str, v: f64) -> Result<(), CaseError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(bad(field, v, "must be a finite number >= 0"))
+        Err(bad(field, num(v), "must be a finite number >= 0"))
     }
 }
 
@@ -124,8 +146,12 @@ fn in_open(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Case
     } else {
         Err(bad(
             field,
-            v,
-            format!("must lie in the open interval ({lo}, {hi}){unit}"),
+            num(v),
+            format!(
+                "must lie in the open interval ({}, {}){unit}",
+                num(lo),
+                num(hi)
+            ),
         ))
     }
 }
@@ -134,15 +160,38 @@ fn in_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), CaseError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(bad(field, v, format!("must lie in [{lo}, {hi}]")))
+        Err(bad(
+            field,
+            num(v),
+            format!("must lie in [{}, {}]", num(lo), num(hi)),
+        ))
     }
 }
 
 fn fmt_region(r: &Region) -> String {
-    format!("x = [{}, {}], y = [{}, {}]", r.x[0], r.x[1], r.y[0], r.y[1])
+    format!(
+        "x = [{}, {}], y = [{}, {}]",
+        num(r.x[0]),
+        num(r.x[1]),
+        num(r.y[0]),
+        num(r.y[1])
+    )
 }
 
-fn check_regions(field: &str, regions: &[Region], tank: &Tank) -> Result<(), CaseError> {
+/// Whether `[lo, hi)` holds a lattice site (i + 1/2) dx, as `geometry` fills it. Sites are dx
+/// apart, so only the first two candidates need a look.
+fn holds_site(lo: f64, hi: f64, dx: f64) -> bool {
+    if hi - lo >= dx {
+        return true;
+    }
+    let i0 = (lo / dx).floor();
+    [i0, i0 + 1.0].iter().any(|i| {
+        let x = (i + 0.5) * dx;
+        x >= lo && x < hi
+    })
+}
+
+fn check_regions(field: &str, regions: &[Region], tank: &Tank, dx: f64) -> Result<(), CaseError> {
     if regions.is_empty() {
         return Err(bad(field, "[]", "needs at least one region"));
     }
@@ -162,7 +211,18 @@ fn check_regions(field: &str, regions: &[Region], tank: &Tank) -> Result<(), Cas
                 fmt_region(r),
                 format!(
                     "lies outside the tank x = [0, {}], y = [0, {}]",
-                    tank.width, tank.height
+                    num(tank.width),
+                    num(tank.height)
+                ),
+            ));
+        }
+        if !(holds_site(r.x[0], r.x[1], dx) && holds_site(r.y[0], r.y[1], dx)) {
+            return Err(bad(
+                &f,
+                fmt_region(r),
+                format!(
+                    "holds no particle at dx = {} (particles sit at ((i + 1/2) dx, (j + 1/2) dx)): make it at least dx wide and high",
+                    num(dx)
                 ),
             ));
         }
@@ -172,12 +232,37 @@ fn check_regions(field: &str, regions: &[Region], tank: &Tank) -> Result<(), Cas
                 return Err(bad(
                     &f,
                     fmt_region(r),
-                    format!("overlaps {field}[{j}] ({}); regions of one material must not overlap", fmt_region(q)),
+                    format!(
+                        "overlaps {field}[{j}] ({}); regions of one material must not overlap",
+                        fmt_region(q)
+                    ),
                 ));
             }
         }
     }
     Ok(())
+}
+
+/// Bottom of the soil column under the surface at `x`: from the highest soil region spanning
+/// `x`, down through the regions that touch or overlap it (stacked layers are one column).
+fn soil_bottom_at(case: &CaseFile, x: f64) -> Option<f64> {
+    let s = case.soil.as_ref()?;
+    let spans: Vec<&Region> = s
+        .regions
+        .iter()
+        .filter(|r| r.x[0] <= x && x <= r.x[1])
+        .collect();
+    let mut bottom = spans.iter().map(|r| r.y[1]).reduce(f64::max)?;
+    // Each step lowers `bottom` to some region's y0 strictly below it, so this ends.
+    while let Some(b) = spans
+        .iter()
+        .filter(|r| r.y[0] < bottom && bottom <= r.y[1])
+        .map(|r| r.y[0])
+        .reduce(f64::min)
+    {
+        bottom = b;
+    }
+    Some(bottom)
 }
 
 /// Estimated particle count of a case (fluid lattice + boundary layers), computed from the
@@ -210,6 +295,15 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
     if case.name.trim().is_empty() {
         return Err(bad("name", "\"\"", "must not be empty"));
     }
+    // The name becomes the default output folder runs/<name>: it must not leave runs/.
+    let n = case.name.as_str();
+    if n.contains(['/', '\\']) || n == "." || n == ".." {
+        return Err(bad(
+            "name",
+            format!("{n:?}"),
+            "must be a plain folder name (no '/' or '\\', not \".\" or \"..\"): it names the output folder runs/<name>",
+        ));
+    }
     positive("tank.width", case.tank.width)?;
     positive("tank.height", case.tank.height)?;
     let res = &case.resolution;
@@ -218,8 +312,12 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
     if res.dx > min_side / 4.0 {
         return Err(bad(
             "resolution.dx",
-            res.dx,
-            format!("must be at most a quarter of the smaller tank side ({min_side} m)"),
+            num(res.dx),
+            format!(
+                "must be at most a quarter of the smaller tank side ({} m), i.e. <= {} m",
+                num(min_side),
+                approx(min_side / 4.0)
+            ),
         ));
     }
     in_closed("resolution.h_over_dx", res.h_over_dx, 1.0, 2.0)?;
@@ -252,14 +350,29 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
         in_closed("water.speed_factor", w.speed_factor, 1.0, 100.0)?;
         in_closed("water.alpha", w.alpha, 0.0, 10.0)?;
         in_closed("water.beta", w.beta, 0.0, 10.0)?;
-        check_regions("water.regions", &w.regions, &case.tank)?;
+        // delta-SPH is used with delta ~ 0.1; 0 turns it off.
+        in_closed("water.delta", w.delta, 0.0, 1.0)?;
+        check_regions("water.regions", &w.regions, &case.tank, res.dx)?;
+        if let Some(i) = w.regions.iter().position(|r| r.held) {
+            return Err(bad(
+                &format!("water.regions[{i}].held"),
+                true,
+                "`held` applies to soil regions only (a porous grid of held soil)",
+            ));
+        }
     }
     if let Some(s) = &case.soil {
         positive("soil.density", s.density)?;
         positive("soil.young_modulus", s.young_modulus)?;
         in_open("soil.poisson_ratio", s.poisson_ratio, 0.0, 0.5, "")?;
         non_negative("soil.cohesion", s.cohesion)?;
-        in_open("soil.friction_angle", s.friction_angle, 0.0, 90.0, " degrees")?;
+        in_open(
+            "soil.friction_angle",
+            s.friction_angle,
+            0.0,
+            90.0,
+            " degrees",
+        )?;
         in_open("soil.porosity", s.porosity, 0.0, 1.0, "")?;
         positive("soil.permeability", s.permeability)?;
         in_closed("soil.stiffness_scale", s.stiffness_scale, 1e-6, 1.0)?;
@@ -283,7 +396,7 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
                 "must be \"mixture\" or \"paper\"",
             ));
         }
-        check_regions("soil.regions", &s.regions, &case.tank)?;
+        check_regions("soil.regions", &s.regions, &case.tank, res.dx)?;
         if let Some(w) = &case.water {
             // The grain density (1-n) rho_grain = density must exceed the water it displaces
             // or the soil floats: the critical gradient would be negative.
@@ -291,10 +404,23 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
             if grain <= w.density {
                 return Err(bad(
                     "soil.density",
-                    s.density,
+                    num(s.density),
                     format!(
-                        "implies a grain density {grain:.1} kg/m^3 (density / (1 - porosity)) not above water's {}: the soil would float",
-                        w.density
+                        "must be > (1 - porosity) * water.density = {} kg/m^3: it implies a grain density {grain:.1} kg/m^3 (density / (1 - porosity)) not above water's {}: the soil would float",
+                        approx((1.0 - s.porosity) * w.density),
+                        num(w.density)
+                    ),
+                ));
+            }
+            // The paper's coupling takes the full rho_w g off the soil's weight (buoyancy
+            // fraction 1), so there the soil density itself must exceed water's.
+            if s.coupling == "paper" && s.density <= w.density {
+                return Err(bad(
+                    "soil.density",
+                    num(s.density),
+                    format!(
+                        "must be > water.density = {} kg/m^3 with soil.coupling = \"paper\" (full buoyancy): the submerged unit weight would be <= 0 and the soil would float",
+                        num(w.density)
                     ),
                 ));
             }
@@ -307,44 +433,56 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
         if !(p.x.is_finite() && p.x - half > 0.0 && p.x + half < case.tank.width) {
             return Err(bad(
                 "sheet_pile.x",
-                p.x,
+                num(p.x),
                 format!(
                     "the pile (thickness {}) must lie inside the tank, 0 < x -/+ thickness/2 < {}",
-                    p.thickness, case.tank.width
+                    num(p.thickness),
+                    num(case.tank.width)
                 ),
             ));
         }
         let surface = case.soil_surface_at(p.x).ok_or_else(|| {
             bad(
                 "sheet_pile.x",
-                p.x,
+                num(p.x),
                 "no soil region spans the pile: a sheet pile must be embedded in soil",
             )
         })?;
         if !(p.top.is_finite() && p.top > surface && p.top <= case.tank.height) {
             return Err(bad(
                 "sheet_pile.top",
-                p.top,
+                num(p.top),
                 format!(
-                    "must lie above the soil surface ({surface} m) and at most the tank height ({} m)",
-                    case.tank.height
+                    "must lie above the soil surface ({} m) and at most the tank height ({} m)",
+                    num(surface),
+                    num(case.tank.height)
                 ),
             ));
         }
-        if p.embedment >= surface - 2.0 * res.dx {
+        // The tip must stay in soil: measure from the bottom of the soil column under the
+        // pile (stacked regions count as one column), not from the tank floor.
+        let bottom = soil_bottom_at(case, p.x).unwrap_or(0.0);
+        let depth = surface - bottom;
+        let max_embedment = depth - 2.0 * res.dx;
+        if p.embedment >= max_embedment {
             return Err(bad(
                 "sheet_pile.embedment",
-                p.embedment,
+                num(p.embedment),
                 format!(
-                    "must leave at least 2 dx of soil under the pile tip (soil depth {surface} m)"
+                    "must be < {} m: the pile tip must leave at least 2 dx of soil under it (the soil at x = {} is {} m deep, y = [{}, {}])",
+                    approx(max_embedment),
+                    num(p.x),
+                    approx(depth),
+                    num(bottom),
+                    num(surface)
                 ),
             ));
         }
         if p.thickness < 0.5 * res.dx {
             return Err(bad(
                 "sheet_pile.thickness",
-                p.thickness,
-                format!("must be at least dx/2 = {} m", 0.5 * res.dx),
+                num(p.thickness),
+                format!("must be at least dx/2 = {} m", approx(0.5 * res.dx)),
             ));
         }
     }
@@ -358,20 +496,27 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
             if !(x.is_finite() && x > 0.0 && x < case.tank.width) {
                 return Err(bad(
                     &format!("diagnostics.level_probes[{i}]"),
-                    x,
-                    format!("must lie inside the tank, 0 < x < {}", case.tank.width),
+                    num(x),
+                    format!("must lie inside the tank, 0 < x < {}", num(case.tank.width)),
                 ));
             }
         }
     }
     let n = estimate_particles(case);
     if n > run.max_particles as f64 {
+        let count = if n < 1e12 {
+            format!("{n:.0}")
+        } else if n.is_finite() {
+            format!("{n:.3e}")
+        } else {
+            "more than 1e308".to_string()
+        };
         return Err(bad(
             "resolution.dx",
-            res.dx,
+            num(res.dx),
             format!(
-                "would need about {:.0} particles, over run.max_particles = {}: use a larger dx or raise run.max_particles",
-                n, run.max_particles
+                "would need about {count} particles, over run.max_particles = {}: use a larger dx or raise run.max_particles",
+                run.max_particles
             ),
         ));
     }

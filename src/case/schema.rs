@@ -49,8 +49,26 @@ pub struct Resolution {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Region {
+    #[serde(deserialize_with = "pair")]
     pub x: [f64; 2],
+    #[serde(deserialize_with = "pair")]
     pub y: [f64; 2],
+    /// Soil regions only: hold this soil in place (a porous grid or filter the water flows
+    /// through; it never moves and supports the free soil like a wall).
+    #[serde(default)]
+    pub held: bool,
+}
+
+/// Exactly two numbers. serde's `[f64; 2]` through `toml` reads the first two elements of a
+/// longer array and silently drops the rest (`x = [0.0, 0.4, 0.8]` became `[0.0, 0.4]`).
+fn pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 2]>::try_from(v.as_slice())
+        .map_err(|_| serde::de::Error::invalid_length(v.len(), &"an array of exactly 2 numbers"))
+}
+
+fn opt_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    pair(d).map(Some)
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -75,17 +93,48 @@ pub struct Water {
     pub alpha: f64,
     #[serde(default)]
     pub beta: f64,
+    /// delta-SPH density diffusion (Molteni & Colagrossi 2009, with the hydrostatic
+    /// correction of Fourtakas et al. 2019); 0 turns it off. Not in the paper: see README.
+    #[serde(default = "default_delta")]
+    pub delta: f64,
     /// Rectangles filled with water (may overlap soil: saturated soil).
     pub regions: Vec<Region>,
 }
 
 /// Bulk modulus choice for the soil Hooke pressure (eq. 19): "paper" (K = 50 rho0 g Hmax),
 /// "elastic" (K = E / (3 (1 - 2 nu))) or an explicit value in Pa.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum BulkModulus {
     Named(String),
     Value(f64),
+}
+
+/// A string or a number (integer or float). Hand-written rather than `#[serde(untagged)]` so
+/// that a wrong type reports what is allowed instead of "did not match any variant"; the
+/// string itself is checked by `validate`.
+impl<'de> Deserialize<'de> for BulkModulus {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = BulkModulus;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"paper\", \"elastic\" or a bulk modulus in Pa (a number > 0)")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<BulkModulus, E> {
+                Ok(BulkModulus::Named(v.to_string()))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<BulkModulus, E> {
+                Ok(BulkModulus::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<BulkModulus, E> {
+                Ok(BulkModulus::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<BulkModulus, E> {
+                Ok(BulkModulus::Value(v as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -119,9 +168,6 @@ pub struct Soil {
     pub alpha: f64,
     #[serde(default = "default_soil_beta")]
     pub beta: f64,
-    /// Hold the soil in place (a porous grid): soil particles never move.
-    #[serde(default)]
-    pub held: bool,
     /// Coupling form: "mixture" (default) or "paper"; see README "Soil-water coupling".
     #[serde(default = "default_coupling")]
     pub coupling: String,
@@ -166,6 +212,7 @@ pub struct Run {
 pub struct Diagnostics {
     /// x positions [m] of the upstream and downstream water-level probes. Defaults: the middle
     /// of each side of the sheet pile when there is one, none otherwise.
+    #[serde(default, deserialize_with = "opt_pair")]
     pub level_probes: Option<[f64; 2]>,
 }
 
@@ -173,7 +220,7 @@ fn default_gravity() -> f64 {
     9.81
 }
 fn default_h_over_dx() -> f64 {
-    1.3
+    1.5
 }
 fn default_boundary_layers() -> u32 {
     3
@@ -192,6 +239,9 @@ fn default_speed_factor() -> f64 {
 }
 fn default_water_alpha() -> f64 {
     0.05
+}
+fn default_delta() -> f64 {
+    0.1
 }
 fn default_porosity() -> f64 {
     0.35

@@ -6,12 +6,12 @@
 //!   final:      phi^{n+1} = 2 phi^{n+1/2} - phi^n
 //! for phi in (v, rho, S). After each stage the EOS gives the pressures (32, 35) and the
 //! soil stress is returned to the Mohr-Coulomb cap. Boundary particles do not move; their
-//! densities integrate and are kept at or above the reference density (no suction walls).
+//! (water) density integrates and is kept at or above rho0 (no suction walls).
 
 use super::Rates;
 use crate::physics::{
-    hooke_pressure, is_boundary, mohr_coulomb_return, tait_pressure, Params, KIND_SOIL,
-    KIND_WATER,
+    hooke_pressure, is_boundary, mohr_coulomb_return, tait_pressure, Params, KIND_GRID,
+    KIND_SOIL, KIND_WATER,
 };
 use crate::state::State;
 use rayon::prelude::*;
@@ -27,26 +27,20 @@ pub enum Stage {
 /// Advance `out` from `n` (the state at the start of the step) with rates `r`.
 pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &mut State) {
     let half = 0.5 * dt;
-    let held = p.soil_held != 0;
     out.pos
         .par_iter_mut()
         .zip(out.vel.par_iter_mut())
         .zip(out.rho.par_iter_mut())
-        .zip(out.rho_s.par_iter_mut())
         .zip(out.stress.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((((x, v), rho), rho_s), s))| {
+        .for_each(|(i, (((x, v), rho), s))| {
             let k = n.kind[i];
             if is_boundary(k) {
-                let (r0, r1) = match stage {
-                    Stage::Predictor => (n.rho[i] + half * r.drho[i], n.rho_s[i] + half * r.drho_s[i]),
-                    Stage::Corrector => (n.rho[i] + dt * r.drho[i], n.rho_s[i] + dt * r.drho_s[i]),
-                };
-                *rho = r0.max(p.rho0_w);
-                *rho_s = r1.max(p.rho0_s);
+                let step = if stage == Stage::Predictor { half } else { dt };
+                *rho = (n.rho[i] + step * r.drho[i]).max(p.rho0_w);
                 return;
             }
-            if k == KIND_SOIL && held {
+            if k == KIND_GRID {
                 return;
             }
             let a = r.acc[i];
@@ -71,6 +65,12 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                     }
                 }
             }
+            if k == KIND_SOIL {
+                // Tension cut-off: soil expanded past the apex of the yield cone has cracked;
+                // it restarts from the apex density so that recompression loads it at once
+                // (the rate-form cut-off of Bui et al. 2008 written for the EOS of eq. 19).
+                *rho = rho.max(p.rho_apex_s);
+            }
         });
     eos_all(out, p);
 }
@@ -80,21 +80,17 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
 pub fn eos_all(st: &mut State, p: &Params) {
     let kind = &st.kind;
     let rho = &st.rho;
-    let rho_s = &st.rho_s;
     st.pressure
         .par_iter_mut()
-        .zip(st.pressure_s.par_iter_mut())
         .zip(st.stress.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((pr, pr_s), s))| match kind[i] {
+        .for_each(|(i, (pr, s))| match kind[i] {
             KIND_WATER => *pr = tait_pressure(rho[i], p),
             KIND_SOIL => {
                 *pr = hooke_pressure(rho[i], p);
                 *s = mohr_coulomb_return(*s, *pr, p);
             }
-            _ => {
-                *pr = if p.tait_b > 0.0 { tait_pressure(rho[i], p) } else { 0.0 };
-                *pr_s = if p.bulk_k > 0.0 { hooke_pressure(rho_s[i], p) } else { 0.0 };
-            }
+            KIND_GRID => {}
+            _ => *pr = if p.tait_b > 0.0 { tait_pressure(rho[i], p) } else { 0.0 },
         });
 }

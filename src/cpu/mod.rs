@@ -25,12 +25,14 @@ use integrate::Stage;
 #[derive(Debug, Clone, Default)]
 pub struct Rates {
     pub drho: Vec<f32>,
-    pub drho_s: Vec<f32>,
     /// Velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy].
     pub grad_v: Vec<[f32; 4]>,
     /// Pore-water pressure interpolated at soil particles.
     pub pore_p: Vec<f32>,
     pub dstress: Vec<[f32; 4]>,
+    /// Effective stress (sxx, syy, sxy, szz; total, tension positive) that a boundary
+    /// particle shows the soil, extrapolated from the soil around it; zero elsewhere.
+    pub wall_stress: Vec<[f32; 4]>,
     pub acc: Vec<Vec2>,
 }
 
@@ -38,10 +40,10 @@ impl Rates {
     pub fn new(n: usize) -> Rates {
         Rates {
             drho: vec![0.0; n],
-            drho_s: vec![0.0; n],
             grad_v: vec![[0.0; 4]; n],
             pore_p: vec![0.0; n],
             dstress: vec![[0.0; 4]; n],
+            wall_stress: vec![[0.0; 4]; n],
             acc: vec![Vec2::ZERO; n],
         }
     }

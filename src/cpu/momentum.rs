@@ -14,7 +14,7 @@
 
 use super::{grid::Grid, Rates};
 use crate::physics::{
-    is_boundary,
+    is_boundary, is_porous, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
     Params, KIND_SOIL, KIND_WATER,
 };
@@ -55,11 +55,12 @@ pub fn viscous_stress(l: [f32; 4], mu: f32) -> [f32; 3] {
 pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
     let grad_v = &r.grad_v;
     let pore_p = &r.pore_p;
+    let wall_stress = &r.wall_stress;
     let gvec = Vec2::new(0.0, -p.gravity);
     r.acc.par_iter_mut().enumerate().for_each(|(i, acc)| {
         let ki = st.kind[i];
         *acc = Vec2::ZERO;
-        if is_boundary(ki) || (ki == KIND_SOIL && p.soil_held != 0) {
+        if ki != KIND_WATER && ki != KIND_SOIL {
             return;
         }
         let xi = st.pos[i];
@@ -100,7 +101,7 @@ pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
                     let txy = tau_i[2] * ir2 + tau_j[2] * jr2;
                     a += p.mass_w
                         * (Vec2::new(txx * g.x + txy * g.y, txy * g.x + tyy * g.y) - iso * g);
-                } else if kj == KIND_SOIL {
+                } else if is_porous(kj) {
                     let vol = p.mass_s / st.rho[j];
                     drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p));
                 }
@@ -116,11 +117,14 @@ pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
                 let kj = st.kind[j];
                 let gf = wendland_grad_factor(r2, p);
                 let g = d * gf;
-                if kj == KIND_SOIL || is_boundary(kj) {
-                    let (rho_j, p_j, s_j) = if kj == KIND_SOIL {
-                        (st.rho[j], st.pressure[j], st.stress[j])
+                if kj == KIND_SOIL || is_soil_wall(kj) {
+                    // sigma = -P I + S (eq. 18); a wall shows the soil's extrapolated stress.
+                    let (rho_j, sj) = if kj == KIND_SOIL {
+                        let (s, pj) = (st.stress[j], st.pressure[j]);
+                        (st.rho[j], [s[0] - pj, s[1] - pj, s[2]])
                     } else {
-                        (st.rho_s[j], st.pressure_s[j], [0.0; 4])
+                        let w = wall_stress[j];
+                        (p.rho0_s, [w[0], w[1], w[2]])
                     };
                     let jr2 = 1.0 / (rho_j * rho_j);
                     let vij = vi - st.vel[j];
@@ -133,10 +137,9 @@ pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
                         p.beta_s,
                         p.h,
                     );
-                    // sigma = -P I + S (eq. 18)
-                    let sxx = (s_i[0] - p_i) * ir2 + (s_j[0] - p_j) * jr2 - pij;
-                    let syy = (s_i[1] - p_i) * ir2 + (s_j[1] - p_j) * jr2 - pij;
-                    let sxy = s_i[2] * ir2 + s_j[2] * jr2;
+                    let sxx = (s_i[0] - p_i) * ir2 + sj[0] * jr2 - pij;
+                    let syy = (s_i[1] - p_i) * ir2 + sj[1] * jr2 - pij;
+                    let sxy = s_i[2] * ir2 + sj[2] * jr2;
                     a += p.mass_s * Vec2::new(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
                 }
                 if kj == KIND_WATER || is_boundary(kj) {

@@ -32,7 +32,7 @@ pub fn stress_rate(st: &State, p: &Params, out: &mut Rates) {
         .zip(out.grad_v.par_iter())
         .enumerate()
         .for_each(|(i, (ds, l))| {
-            *ds = if st.kind[i] == KIND_SOIL && p.soil_held == 0 {
+            *ds = if st.kind[i] == KIND_SOIL {
                 jaumann_rate(st.stress[i], *l, p.shear_g)
             } else {
                 [0.0; 4]

@@ -3,7 +3,7 @@
 //! 0.125 h^2 / nu and the explicit-drag limit 1 / (drag_w/rho_w + drag_s/rho_s).
 
 use super::Rates;
-use crate::physics::{is_boundary, Params, KIND_SOIL, KIND_WATER};
+use crate::physics::{Params, KIND_SOIL, KIND_WATER};
 use crate::state::State;
 use rayon::prelude::*;
 
@@ -11,7 +11,7 @@ use rayon::prelude::*;
 pub fn max_speed_accel(st: &State, r: &Rates) -> (f32, f32) {
     (0..st.len())
         .into_par_iter()
-        .filter(|&i| !is_boundary(st.kind[i]))
+        .filter(|&i| st.kind[i] <= KIND_SOIL)
         .map(|i| (st.vel[i].length(), r.acc[i].length()))
         .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)))
 }
@@ -23,8 +23,7 @@ pub fn constant_limit(p: &Params, has_water: bool, has_soil: bool) -> f32 {
         dt = dt.min(0.125 * p.h * p.h * p.rho0_w / p.mu_w);
     }
     if has_water && has_soil && p.drag_w > 0.0 {
-        let rate_s = if p.soil_held != 0 { 0.0 } else { p.drag_s / p.rho0_s };
-        dt = dt.min(1.0 / (p.drag_w / p.rho0_w + rate_s));
+        dt = dt.min(1.0 / (p.drag_w / p.rho0_w + p.drag_s / p.rho0_s));
     }
     dt
 }

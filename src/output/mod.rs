@@ -110,6 +110,7 @@ pub struct Counts {
     pub soil: usize,
     pub wall: usize,
     pub pile: usize,
+    pub grid: usize,
     pub total: usize,
 }
 

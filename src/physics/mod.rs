@@ -7,16 +7,31 @@ use crate::case::{BulkModulus, CaseFile};
 use bytemuck::{Pod, Zeroable};
 
 /// Particle kinds. Boundaries (walls and the sheet pile) are fixed dynamic particles (§6 of
-/// the paper) that carry a density for each phase.
+/// the paper). Grid particles are held soil: a porous filter that the water flows through
+/// (with the soil's drag) and that supports the free soil like a wall.
 pub const KIND_WATER: u32 = 0;
 pub const KIND_SOIL: u32 = 1;
 pub const KIND_WALL: u32 = 2;
 pub const KIND_PILE: u32 = 3;
-pub const KIND_NAMES: [&str; 4] = ["water", "soil", "wall", "pile"];
+pub const KIND_GRID: u32 = 4;
+pub const KIND_NAMES: [&str; 5] = ["water", "soil", "wall", "pile", "grid"];
 
+/// Walls and pile: fixed, impermeable, seen by both phases.
 #[inline]
 pub fn is_boundary(kind: u32) -> bool {
+    kind == KIND_WALL || kind == KIND_PILE
+}
+
+/// What the soil sees as a wall: boundaries and held soil.
+#[inline]
+pub fn is_soil_wall(kind: u32) -> bool {
     kind >= KIND_WALL
+}
+
+/// What the water sees as porous soil (drag): free and held soil.
+#[inline]
+pub fn is_porous(kind: u32) -> bool {
+    kind == KIND_SOIL || kind == KIND_GRID
 }
 
 /// Every constant a pass needs, in f32 as the GPU will see it. `#[repr(C)]`, scalars only, so
@@ -47,6 +62,8 @@ pub struct Params {
     pub alpha_w: f32,
     pub beta_w: f32,
     pub mass_w: f32,
+    /// delta-SPH density diffusion coefficient (Molteni & Colagrossi 2009), 0 = off.
+    pub delta_w: f32,
     // Soil: Hooke pressure (19), shear modulus for (20), Drucker-Prager constants matched to
     // plane-strain Mohr-Coulomb, artificial viscosity (28).
     pub rho0_s: f32,
@@ -56,20 +73,23 @@ pub struct Params {
     pub mc_alpha3: f32,
     pub mc_kc: f32,
     pub p_apex: f32,
+    /// Soil density at the apex pressure: the loosest state the skeleton keeps (eq. 19).
+    pub rho_apex_s: f32,
     pub alpha_s: f32,
     pub beta_s: f32,
     pub mass_s: f32,
+    /// Unit weight of the soil skeleton gamma' [N/m^3] (submerged when the case has water),
+    /// for the extrapolation of the soil stress to the walls.
+    pub soil_weight: f32,
     // Coupling (25-30): drag coefficients [kg/(m^3 s)] on water (R/n) and on soil (R), and
     // the fraction of the pore-pressure gradient the skeleton carries.
     pub drag_w: f32,
     pub drag_s: f32,
     pub buoyancy_fraction: f32,
     pub porosity: f32,
-    pub soil_held: u32,
     // Tank interior, for the "particle left the tank" check.
     pub tank_w: f32,
     pub tank_h: f32,
-    pub _pad: u32,
 }
 
 /// The derived constants of a case in f64, for reports (`seepsph check`, summary.json).
@@ -176,11 +196,7 @@ impl Derived {
                 } else {
                     s.porosity * drag_w
                 };
-                if !s.held {
-                    d.dt_drag = 1.0 / (drag_w / rho_w + drag_s / s.density);
-                } else {
-                    d.dt_drag = 1.0 / (drag_w / rho_w);
-                }
+                d.dt_drag = 1.0 / (drag_w / rho_w + drag_s / s.density);
             } else {
                 d.submerged_unit_weight = s.density * g;
             }
@@ -222,6 +238,7 @@ impl Params {
             p.mu_w = w.viscosity as f32;
             p.alpha_w = w.alpha as f32;
             p.beta_w = w.beta as f32;
+            p.delta_w = w.delta as f32;
         }
         if let Some(s) = &case.soil {
             p.rho0_s = s.density as f32;
@@ -235,10 +252,15 @@ impl Params {
             // Apex of the cone: the mean pressure below which the soil carries no stress
             // (tension cut-off); 0 for cohesionless soil.
             p.p_apex = if a3 > 0.0 { (-kc / a3) as f32 } else { 0.0 };
+            p.rho_apex_s = if p.bulk_k > 0.0 {
+                p.rho0_s * (1.0 + p.p_apex / p.bulk_k)
+            } else {
+                p.rho0_s
+            };
             p.alpha_s = s.alpha as f32;
             p.beta_s = s.beta as f32;
             p.porosity = s.porosity as f32;
-            p.soil_held = s.held as u32;
+            p.soil_weight = d.submerged_unit_weight as f32;
             if case.water.is_some() {
                 let drag_w = s.porosity * rho_w * case.gravity / s.permeability;
                 let paper = s.coupling == "paper";
