@@ -29,7 +29,7 @@ fn main() {
             if std::env::var("BANDS").is_ok() { bands(st, &p, h); }
             if let Ok(dir) = std::env::var("DUMP") {
                 let mut out = String::new();
-                for i in 0..st.len() { out += &format!("{},{},{},{},{},{}\n", st.pos[i].x, st.pos[i].y, st.kind[i], st.vel[i].length(), st.pressure[i], st.pos[i].y - st.pos0[i].y); }
+                for i in 0..st.len() { out += &format!("{},{},{},{},{},{},{},{}\n", st.pos[i].x, st.pos[i].y, st.kind[i], st.vel[i].length(), st.pressure[i], st.pos[i].y - st.pos0[i].y, st.vel[i].x, st.vel[i].y); }
                 std::fs::write(format!("{}/s{:02}.csv", dir, (sol.time / t_end * 10.0).round() as i32), out).unwrap();
             }
             println!("t={:.3} steps={} dt={:.3e} L2p={:.4} vmax_w={:.4} ytop={:.4} vmax_s={:.4} mean_dy_s={:.3e}", sol.time, sol.steps, sol.last_dt, (e2 / n2.max(1e-30)).sqrt(), vmax, ymax, smax, uplift / ns.max(1) as f64);

@@ -67,15 +67,16 @@ pub fn setup(case: &CaseFile) -> Setup {
 /// Where the diagnostics look: level probes and the heave prism behind the pile.
 pub struct Probes {
     pub levels: Option<[f64; 2]>,
-    /// Soil particles initially in the D/2-wide, D-deep prism downstream of the pile.
-    pub prism: Vec<usize>,
+    /// The D/2-wide, D-deep prism downstream of the pile (x0, x1, y0, y1): soil particles
+    /// that started in it are tracked by their initial position (particles may be reordered).
+    pub prism: Option<[f64; 4]>,
     pub dx: f64,
     pub mass_w: f64,
     pub mass_s: f64,
 }
 
 impl Probes {
-    pub fn new(case: &CaseFile, st: &State, p: &Params) -> Probes {
+    pub fn new(case: &CaseFile, p: &Params) -> Probes {
         let levels = case.diagnostics.level_probes.or_else(|| {
             let pile = case.sheet_pile.as_ref()?;
             Some([
@@ -83,22 +84,12 @@ impl Probes {
                 0.5 * (pile.x + 0.5 * pile.thickness + case.tank.width),
             ])
         });
-        let mut prism = Vec::new();
-        if let Some([_, x1, _, _]) = geometry::pile_rect(case) {
+        let prism = geometry::pile_rect(case).map(|[_, x1, _, _]| {
             let pl = case.sheet_pile.as_ref().unwrap();
             let surface = case.soil_surface_at(pl.x).unwrap_or(0.0);
             let d = pl.embedment;
-            for i in 0..st.len() {
-                let x = st.pos[i];
-                if st.kind[i] == KIND_SOIL
-                    && (x.x as f64) > x1
-                    && (x.x as f64) < x1 + 0.5 * d
-                    && (x.y as f64) > surface - d
-                {
-                    prism.push(i);
-                }
-            }
-        }
+            [x1, x1 + 0.5 * d, surface - d, surface]
+        });
         Probes {
             levels,
             prism,
@@ -156,13 +147,19 @@ impl Probes {
             r.level_down = self.level(st, b);
             r.head_difference = r.level_up - r.level_down;
         }
-        if !self.prism.is_empty() {
-            let s: f64 = self
-                .prism
-                .iter()
-                .map(|&i| (st.pos[i].y - st.pos0[i].y) as f64)
-                .sum();
-            r.uplift = s / self.prism.len() as f64;
+        if let Some([x0, x1, y0, y1]) = self.prism {
+            let (mut sum, mut n) = (0.0f64, 0usize);
+            for i in 0..st.len() {
+                let o = st.pos0[i];
+                let (ox, oy) = (o.x as f64, o.y as f64);
+                if st.kind[i] == KIND_SOIL && ox > x0 && ox < x1 && oy > y0 && oy < y1 {
+                    sum += (st.pos[i].y - o.y) as f64;
+                    n += 1;
+                }
+            }
+            if n > 0 {
+                r.uplift = sum / n as f64;
+            }
         }
         r
     }
@@ -207,7 +204,7 @@ pub fn run(
 ) -> std::io::Result<RunResult> {
     std::fs::create_dir_all(out)?;
     let mut series = SeriesWriter::create(&out.join("series.csv"))?;
-    let probes = Probes::new(case, solver.state(), params);
+    let probes = Probes::new(case, params);
     let particles = counts(solver.state());
     let n_total = particles.total as f64;
     let interval = case.run.output_interval;

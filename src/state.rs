@@ -16,6 +16,8 @@ pub struct State {
     pub stress: Vec<[f32; 4]>,
     pub pressure: Vec<f32>,
     pub kind: Vec<u32>,
+    /// Stable particle number (index at creation); the solver may reorder particles.
+    pub id: Vec<u32>,
     /// Initial positions, for displacement and uplift diagnostics.
     pub pos0: Vec<Vec2>,
 }
@@ -36,7 +38,35 @@ impl State {
         self.stress.push(stress);
         self.pressure.push(0.0);
         self.kind.push(kind);
+        self.id.push(self.id.len() as u32);
         self.pos0.push(pos);
+    }
+
+    /// Reorder every field so that new index k holds old particle `order[k]`.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let old = std::mem::take(v);
+            v.extend(order.iter().map(|&i| old[i as usize]));
+        }
+        apply(&mut self.pos, order);
+        apply(&mut self.vel, order);
+        apply(&mut self.rho, order);
+        apply(&mut self.stress, order);
+        apply(&mut self.pressure, order);
+        apply(&mut self.kind, order);
+        apply(&mut self.id, order);
+        apply(&mut self.pos0, order);
+    }
+
+    /// A copy in creation (id) order, for comparisons and output.
+    pub fn by_id(&self) -> State {
+        let mut order = vec![0u32; self.len()];
+        for (k, &id) in self.id.iter().enumerate() {
+            order[id as usize] = k as u32;
+        }
+        let mut s = self.clone();
+        s.permute(&order);
+        s
     }
 
     /// Particle counts per kind, in `KIND_NAMES` order.

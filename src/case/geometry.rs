@@ -93,18 +93,29 @@ fn soil_density_for(mean: f64, p: &Params) -> f32 {
     }
 }
 
+/// Number of particle columns of a pile: its thickness in dx, at least two.
+pub fn pile_columns(thickness: f64, dx: f64) -> usize {
+    ((thickness / dx).round() as usize).max(2)
+}
+
 /// Build all particles of a case. `p` must come from the same case (densities, EOS).
 pub fn build_particles(case: &CaseFile, p: &Params) -> State {
     let mut st = State::default();
     let dx = case.resolution.dx;
     let pile = pile_rect(case);
-    // Fluid sites too close to the pile's particles are left out.
+    // Fluid sites within the pile's particle columns, or under its tip closer than dx/2,
+    // are left out.
+    let pile_half = case
+        .sheet_pile
+        .as_ref()
+        .map(|pl| 0.5 * pile_columns(pl.thickness, dx) as f64 * dx)
+        .unwrap_or(0.0);
     let in_pile = |x: f64, y: f64| -> bool {
-        match pile {
-            Some([x0, x1, yb, yt]) => {
-                x > x0 - 0.25 * dx && x < x1 + 0.25 * dx && y > yb - 0.5 * dx && y < yt + 0.5 * dx
+        match (pile, case.sheet_pile.as_ref()) {
+            (Some([_, _, yb, yt]), Some(pl)) => {
+                (x - pl.x).abs() < pile_half - 1e-9 && y > yb - 0.5 * dx && y < yt + 0.5 * dx
             }
-            None => false,
+            _ => false,
         }
     };
     let lattice = |r: &Region, f: &mut dyn FnMut(f64, f64)| {
@@ -141,25 +152,11 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
             });
         }
     }
-    // Boundary particles start at the water pressure beside them, so the case starts near
-    // rest: probe a point just inside the tank (or either side of the pile).
-    let boundary_density = |probes: &[(f64, f64)]| -> f32 {
-        let pw = probes
-            .iter()
-            .map(|&(x, y)| hydrostatic_pressure(case, x, y))
-            .fold(0.0, f64::max);
-        if case.water.is_some() {
-            tait_density(pw, p) as f32
-        } else {
-            p.rho0_w
-        }
-    };
     let (w, hgt) = (case.tank.width, case.tank.height);
     let layers = case.resolution.boundary_layers as i64;
-    let clamp_in = |x: f64, y: f64| (x.clamp(0.5 * dx, w - 0.5 * dx), y.clamp(0.5 * dx, hgt));
+    // Walls carry no state of their own (they mirror the particle they meet).
     let push_wall = |st: &mut State, x: f64, y: f64| {
-        let rho = boundary_density(&[clamp_in(x, y)]);
-        st.push(Vec2::new(x as f32, y as f32), KIND_WALL, rho, [0.0; 4]);
+        st.push(Vec2::new(x as f32, y as f32), KIND_WALL, p.rho0_w, [0.0; 4]);
     };
     // Floor: rows spanning the side walls too, so the corners are closed.
     for k in 0..layers {
@@ -182,18 +179,16 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
             }
         }
     }
-    if let (Some([x0, x1, yb, yt]), Some(pl)) = (pile, case.sheet_pile.as_ref()) {
-        // Columns spaced at most dx/2 across the thickness, staggered by dx/2 in y, so water
-        // cannot leak through a pile thinner than the kernel support.
-        let ncol = ((pl.thickness / (0.5 * dx)).round() as i64).max(2);
-        let pitch = (x1 - x0) / ncol as f64;
+    if let (Some([_, _, yb, yt]), Some(pl)) = (pile, case.sheet_pile.as_ref()) {
+        // Columns at the fluid spacing dx, centred on the pile, as many as cover its
+        // thickness (at least two), every other one shifted by dx/2 in y: each particle
+        // stands for dx^2 like the wall layers, and nothing leaks through.
+        let ncol = pile_columns(pl.thickness, dx);
         for c in 0..ncol {
-            let x = x0 + (c as f64 + 0.5) * pitch;
+            let x = pl.x + (c as f64 - 0.5 * (ncol - 1) as f64) * dx;
             let mut y = yb + 0.5 * (c % 2) as f64 * dx;
             while y <= yt + 1e-9 {
-                let off = 0.5 * pl.thickness + dx;
-                let rho = boundary_density(&[(pl.x - off, y), (pl.x + off, y)]);
-                st.push(Vec2::new(x as f32, y as f32), KIND_PILE, rho, [0.0; 4]);
+                st.push(Vec2::new(x as f32, y as f32), KIND_PILE, p.rho0_w, [0.0; 4]);
                 y += dx;
             }
         }

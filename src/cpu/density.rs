@@ -1,13 +1,25 @@
-//! Density rate by continuity (eq. 13): D rho_i / Dt = sum_j m_j (v_i - v_j) . grad_i W_ij,
-//! over the particle's own phase and the boundary particles (v = 0, mass of the particle's
-//! phase). A boundary particle is a dynamic boundary for the water: its density is driven
-//! by the water around it.
+//! Density rate and velocity gradient, one gather (the GPU's density.wgsl does the same):
+//!
+//! - Continuity (eq. 13): D rho_i / Dt = sum_j m_j (v_i - v_j) . grad_i W_ij over the
+//!   particle's own phase and its walls (v = 0, mass of the particle's phase), plus the
+//!   delta-SPH diffusion between water particles.
+//! - Velocity gradient for the strain and rotation rates (eqs. 21-24) and the viscous stress
+//!   (eq. 15): grad v_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m_j / rho_j, over the
+//!   same neighbours (walls mirror the particle's volume). Eqs. 23-24 as printed use
+//!   (v_i - v_j), which is the gradient with the wrong sign for grad_i W; we use the sign that
+//!   reproduces a linear velocity field (tested). Stored as [dvx/dx, dvx/dy, dvy/dx, dvy/dy].
+//! - Pore pressure at a soil particle: the Shepard average of the pressure of the water
+//!   particles around it; the soil momentum takes the pore-pressure gradient in difference
+//!   form from it (zeroth-order consistent).
 
 use super::{grid::Grid, Rates};
 use crate::physics::{
-    is_boundary, is_soil_wall, kernel::wendland_grad_factor, Params, KIND_SOIL, KIND_WATER,
+    is_boundary, is_soil_wall,
+    kernel::{wendland_grad_factor, wendland_w},
+    Params, KIND_SOIL, KIND_WATER,
 };
 use crate::state::State;
+use glam::Vec2;
 use rayon::prelude::*;
 
 /// delta-SPH diffusion of one water pair (Molteni & Colagrossi 2009) with the hydrostatic
@@ -16,40 +28,72 @@ use rayon::prelude::*;
 /// 2 delta h c0 V_j (rho_i - rho_j - rho0 g (y_j - y_i)/c0^2) F r^2 / (r^2 + 0.01 h^2),
 /// with grad_i W_ij = F (x_i - x_j).
 #[inline]
-pub fn delta_diffusion(rho_i: f32, rho_j: f32, d: glam::Vec2, r2: f32, p: &Params) -> f32 {
+pub fn delta_diffusion(rho_i: f32, rho_j: f32, d: Vec2, r2: f32, f: f32, p: &Params) -> f32 {
     let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w); // d.y = y_i - y_j
     let psi = rho_i - rho_j + hydro;
-    let f = wendland_grad_factor(r2, p);
     2.0 * p.delta_w * p.h * p.c_w * (p.mass_w / rho_j) * psi * f * r2 / (r2 + 0.01 * p.h * p.h)
 }
 
-pub fn density_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates) {
+/// Per particle: (D rho / Dt, velocity gradient, pore pressure).
+#[inline]
+fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f32) {
+    let ki = st.kind[i];
+    if ki != KIND_WATER && ki != KIND_SOIL {
+        return (0.0, [0.0; 4], 0.0);
+    }
+    let water = ki == KIND_WATER;
+    let (mass, rho_i, vi) = (
+        if water { p.mass_w } else { p.mass_s },
+        st.rho[i],
+        st.vel[i],
+    );
+    let mut drho = 0.0f32;
+    let mut l = [0.0f32; 4];
+    let mut pw_sum = 0.0f32;
+    let mut w_sum = 0.0f32;
+    grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, d, r2| {
+        let kj = st.kind[j];
+        let same = if water {
+            kj == KIND_WATER
+        } else {
+            kj == KIND_SOIL
+        };
+        let wall = if water {
+            is_boundary(kj)
+        } else {
+            is_soil_wall(kj)
+        };
+        if same || wall {
+            let f = wendland_grad_factor(r2, p);
+            let g = d * f;
+            let dv = st.vel[j] - vi;
+            // eq. 13 with v_i - v_j = -dv
+            drho -= mass * dv.dot(g);
+            if same && water && p.delta_w > 0.0 {
+                drho += delta_diffusion(rho_i, st.rho[j], d, r2, f, p);
+            }
+            let gv = g * (mass / if same { st.rho[j] } else { rho_i });
+            l[0] += dv.x * gv.x;
+            l[1] += dv.x * gv.y;
+            l[2] += dv.y * gv.x;
+            l[3] += dv.y * gv.y;
+        } else if !water && kj == KIND_WATER {
+            let w = wendland_w(r2, p) * (p.mass_w / st.rho[j]);
+            pw_sum += w * st.pressure[j];
+            w_sum += w;
+        }
+    });
+    let pore = if w_sum > 0.0 { pw_sum / w_sum } else { 0.0 };
+    (drho, l, pore)
+}
+
+pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates) {
     out.drho
         .par_iter_mut()
+        .zip(out.grad_v.par_iter_mut())
+        .zip(out.pore_p.par_iter_mut())
         .enumerate()
-        .for_each(|(i, drho)| {
-            let ki = st.kind[i];
-            let vi = st.vel[i];
-            let mut acc = 0.0f32;
-            grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, d, r2| {
-                let kj = st.kind[j];
-                let g = d * wendland_grad_factor(r2, p);
-                let dv = (vi - st.vel[j]).dot(g);
-                if ki == KIND_WATER {
-                    if kj == KIND_WATER || is_boundary(kj) {
-                        acc += p.mass_w * dv;
-                    }
-                    if kj == KIND_WATER && p.delta_w > 0.0 {
-                        acc += delta_diffusion(st.rho[i], st.rho[j], d, r2, p);
-                    }
-                } else if ki == KIND_SOIL {
-                    if kj == KIND_SOIL || is_soil_wall(kj) {
-                        acc += p.mass_s * dv;
-                    }
-                } else if is_boundary(ki) && kj == KIND_WATER {
-                    acc += p.mass_w * dv;
-                }
-            });
-            *drho = acc;
+        .for_each(|(i, ((drho, gv), pore))| {
+            (*drho, *gv, *pore) = particle(i, st, grid, p);
         });
 }

@@ -1,10 +1,16 @@
-//! Neighbour search: a uniform grid with cell size = kernel support, built each stage by a
+//! Neighbour search: a uniform grid with cell size = kernel support / CELL_REACH, built each stage by a
 //! counting sort in three passes that the GPU mirrors one for one (hash/count, scan,
 //! scatter). Inside a cell particles are in ascending index order, so every gather visits
 //! neighbours in one fixed order on every backend.
 
 use crate::physics::Params;
 use glam::Vec2;
+
+/// Cells per kernel support: a gather visits (2 CELL_REACH + 1)^2 cells. Measured on
+/// kodaka2001 (2 threads): reach 1 (3 x 3 support-sized cells) 9.3e5 particle-steps/s, reach
+/// 2 (5 x 5 half-support cells, 30% fewer candidates) 8.7e5: the extra cell bookkeeping costs
+/// more than the rejected candidates.
+pub const CELL_REACH: i32 = 1;
 
 #[derive(Debug, Clone, Default)]
 pub struct Grid {
@@ -77,7 +83,7 @@ impl Grid {
     }
 
     /// Call `f(j, x_i - x_j, r^2)` for every particle j within the kernel support of `xi`
-    /// (including i itself), visiting the 3x3 cells row by row in cell order.
+    /// (including i itself), visiting the cells around it row by row in cell order.
     #[inline]
     pub fn for_each_neighbour(
         &self,
@@ -89,10 +95,11 @@ impl Grid {
         let (cx, cy) = cell_coords(xi, p);
         let s2 = p.support * p.support;
         let nx = p.grid_nx as i32;
-        for yy in (cy - 1).max(0)..=(cy + 1).min(p.grid_ny as i32 - 1) {
+        let reach = CELL_REACH;
+        for yy in (cy - reach).max(0)..=(cy + reach).min(p.grid_ny as i32 - 1) {
             let row = yy * nx;
-            let c0 = (row + (cx - 1).max(0)) as usize;
-            let c1 = (row + (cx + 1).min(nx - 1)) as usize;
+            let c0 = (row + (cx - reach).max(0)) as usize;
+            let c1 = (row + (cx + reach).min(nx - 1)) as usize;
             // Cells of one row are contiguous in `sorted`.
             for &j in &self.sorted[self.start[c0] as usize..self.start[c1 + 1] as usize] {
                 let j = j as usize;

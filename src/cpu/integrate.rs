@@ -5,13 +5,12 @@
 //!   corrector:  phi^{n+1/2} = phi^n + dt/2 F(y^{n+1/2}),   x^{n+1/2} = x^n + dt/2 v^{n+1/2}
 //!   final:      phi^{n+1} = 2 phi^{n+1/2} - phi^n
 //! for phi in (v, rho, S). After each stage the EOS gives the pressures (32, 35) and the
-//! soil stress is returned to the Mohr-Coulomb cap. Boundary particles do not move; their
-//! (water) density integrates and is kept at or above rho0 (no suction walls).
+//! soil stress is returned to the Mohr-Coulomb cap. Walls, pile and held soil do not move
+//! and carry no state of their own (see momentum.rs: they mirror the particle they meet).
 
 use super::Rates;
 use crate::physics::{
-    hooke_pressure, is_boundary, mohr_coulomb_return, tait_pressure, Params, KIND_GRID,
-    KIND_SOIL, KIND_WATER,
+    hooke_pressure, mohr_coulomb_return, tait_pressure, Params, KIND_SOIL, KIND_WATER,
 };
 use crate::state::State;
 use rayon::prelude::*;
@@ -35,12 +34,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
         .enumerate()
         .for_each(|(i, (((x, v), rho), s))| {
             let k = n.kind[i];
-            if is_boundary(k) {
-                let step = if stage == Stage::Predictor { half } else { dt };
-                *rho = (n.rho[i] + step * r.drho[i]).max(p.rho0_w);
-                return;
-            }
-            if k == KIND_GRID {
+            if k != KIND_WATER && k != KIND_SOIL {
                 return;
             }
             let a = r.acc[i];
@@ -90,7 +84,6 @@ pub fn eos_all(st: &mut State, p: &Params) {
                 *pr = hooke_pressure(rho[i], p);
                 *s = mohr_coulomb_return(*s, *pr, p);
             }
-            KIND_GRID => {}
-            _ => *pr = if p.tait_b > 0.0 { tait_pressure(rho[i], p) } else { 0.0 },
+            _ => {}
         });
 }

@@ -3,16 +3,15 @@
 //! neighbour order, so results do not depend on the thread count.
 //!
 //! One step (predictor-corrector, eqs. 31-35):
-//!   grid -> density_rate -> strain_rate -> stress_rate -> momentum -> time_step ->
-//!   integrate(Predictor) -> grid -> density_rate -> strain_rate -> stress_rate ->
-//!   momentum -> integrate(Corrector)
+//!   grid -> density_strain_rate -> stress_rate -> momentum -> time_step ->
+//!   integrate(Predictor) -> grid -> density_strain_rate -> stress_rate -> momentum ->
+//!   integrate(Corrector)
 //! with the EOS and the Mohr-Coulomb return at the end of each integrate.
 
 pub mod density;
 pub mod grid;
 pub mod integrate;
 pub mod momentum;
-pub mod strain_rate;
 pub mod stress;
 pub mod timestep;
 
@@ -30,9 +29,6 @@ pub struct Rates {
     /// Pore-water pressure interpolated at soil particles.
     pub pore_p: Vec<f32>,
     pub dstress: Vec<[f32; 4]>,
-    /// Effective stress (sxx, syy, sxy, szz; total, tension positive) that a boundary
-    /// particle shows the soil, extrapolated from the soil around it; zero elsewhere.
-    pub wall_stress: Vec<[f32; 4]>,
     pub acc: Vec<Vec2>,
 }
 
@@ -43,7 +39,6 @@ impl Rates {
             grad_v: vec![[0.0; 4]; n],
             pore_p: vec![0.0; n],
             dstress: vec![[0.0; 4]; n],
-            wall_stress: vec![[0.0; 4]; n],
             acc: vec![Vec2::ZERO; n],
         }
     }
@@ -70,6 +65,9 @@ pub enum StepError {
         y: f32,
     },
 }
+
+/// Steps between reorderings of the particles into cell order.
+pub const REORDER_EVERY: u64 = 50;
 
 pub struct CpuSolver {
     pub params: Params,
@@ -104,8 +102,7 @@ impl CpuSolver {
     /// All rates of `state` (grid, density, strain rate, stress rate, momentum).
     pub fn compute_rates(state: &State, grid: &mut grid::Grid, p: &Params, rates: &mut Rates) {
         grid.build(&state.pos, p);
-        density::density_rate(state, grid, p, rates);
-        strain_rate::strain_rate(state, grid, p, rates);
+        density::density_strain_rate(state, grid, p, rates);
         stress::stress_rate(state, p, rates);
         momentum::momentum(state, grid, p, rates);
     }
@@ -114,6 +111,12 @@ impl CpuSolver {
     /// by `dt_cap` (to land on output times). Returns the dt used.
     pub fn step(&mut self, dt_cap: f64) -> Result<f32, StepError> {
         let p = self.params;
+        if self.steps % REORDER_EVERY == 0 {
+            // Particles in cell order: neighbours sit close in memory. Deterministic.
+            self.grid.build(&self.state.pos, &p);
+            let order = self.grid.sorted.clone();
+            self.state.permute(&order);
+        }
         Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
         let dt = timestep::time_step(&self.state, &self.rates, &p, self.phases).min(dt_cap as f32);
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage

@@ -6,11 +6,19 @@
 //! Soil i:   dv/dt =   sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad W_ij
 //!                   - (f_b / rho_i) sum_a V_a (p_a - pbar_i) grad W_ia                (26)
 //!                   + (drag_s / rho_i) sum_a V_a (v_a - v_i) W_ia + g                 (25, 26)
-//! with sigma = -P I + S for soil (18), b over water + boundary, j over soil + boundary,
-//! a over water (+ boundary for the pore pressure). drag_w = n gamma_w / k is the paper's
+//! with sigma = -P I + S for soil (18), b over water + walls, j over soil + walls, a over
+//! water (+ walls for the pore pressure). drag_w = n gamma_w / k is the paper's
 //! f/(v_w - v_s) of eq. 25; in the "mixture" coupling the skeleton receives drag_s = n drag_w
 //! (R = n^2 gamma_w (v_w - v_s)/k) and the fraction f_b = 1 - n of the pore-pressure
 //! gradient; the "paper" coupling uses drag_s = drag_w and f_b = 1 (see README).
+//!
+//! Walls (tank, pile, held soil for the soil) are fixed particles in staggered layers that
+//! mirror the particle they meet (Adami et al. 2012 written per pair): same density, the
+//! particle's pressure or stress continued hydrostatically to the wall particle's height
+//! (P_b = P_a + rho_a g (y_a - y_b); sigma_yy,b = sigma_yy,i - gamma' (y_i - y_b)),
+//! compression only. Per pair, so that the 1 cm sheet pile, thinner than the kernel
+//! support, shows each side its own pressure: a dynamic-boundary particle holds one
+//! pressure for both sides and drove a spurious 3 cm/s circulation upstream of the pile.
 
 use super::{grid::Grid, Rates};
 use crate::physics::{
@@ -52,106 +60,120 @@ pub fn viscous_stress(l: [f32; 4], mu: f32) -> [f32; 3] {
     ]
 }
 
-pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
-    let grad_v = &r.grad_v;
-    let pore_p = &r.pore_p;
-    let wall_stress = &r.wall_stress;
-    let gvec = Vec2::new(0.0, -p.gravity);
-    r.acc.par_iter_mut().enumerate().for_each(|(i, acc)| {
-        let ki = st.kind[i];
-        *acc = Vec2::ZERO;
-        if ki != KIND_WATER && ki != KIND_SOIL {
-            return;
+fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
+    let xi = st.pos[i];
+    let vi = st.vel[i];
+    let rho_i = st.rho[i];
+    let p_i = st.pressure[i];
+    let ir2 = 1.0 / (rho_i * rho_i);
+    let tau_i = viscous_stress(r.grad_v[i], p.mu_w);
+    let mut a = Vec2::ZERO;
+    let mut drag = Vec2::ZERO;
+    grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
+        let kj = st.kind[j];
+        if kj == KIND_WATER || is_boundary(kj) {
+            let g = d * wendland_grad_factor(r2, p);
+            let (rho_j, p_j, tau_j) = if kj == KIND_WATER {
+                (
+                    st.rho[j],
+                    st.pressure[j],
+                    viscous_stress(r.grad_v[j], p.mu_w),
+                )
+            } else {
+                // Mirror: d.y = y_i - y_wall.
+                (rho_i, (p_i + rho_i * p.gravity * d.y).max(0.0), [0.0; 3])
+            };
+            let jr2 = 1.0 / (rho_j * rho_j);
+            let pij = artificial_viscosity(
+                (vi - st.vel[j]).dot(d),
+                r2,
+                0.5 * (rho_i + rho_j),
+                p.c_w,
+                p.alpha_w,
+                p.beta_w,
+                p.h,
+            );
+            let iso = p_i * ir2 + p_j * jr2 + pij;
+            let txx = tau_i[0] * ir2 + tau_j[0] * jr2;
+            let tyy = tau_i[1] * ir2 + tau_j[1] * jr2;
+            let txy = tau_i[2] * ir2 + tau_j[2] * jr2;
+            a += p.mass_w * (Vec2::new(txx * g.x + txy * g.y, txy * g.x + tyy * g.y) - iso * g);
+        } else if is_porous(kj) {
+            let vol = p.mass_s / st.rho[j];
+            drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p));
         }
-        let xi = st.pos[i];
-        let vi = st.vel[i];
-        let rho_i = st.rho[i];
-        let p_i = st.pressure[i];
-        let mut a = Vec2::ZERO;
-        if ki == KIND_WATER {
-            let tau_i = viscous_stress(grad_v[i], p.mu_w);
-            let pi_r = p_i / (rho_i * rho_i);
-            let mut drag = Vec2::ZERO;
-            grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
-                let kj = st.kind[j];
-                if kj == KIND_WATER || is_boundary(kj) {
-                    let rho_j = st.rho[j];
-                    let g = d * wendland_grad_factor(r2, p);
-                    let vij = vi - st.vel[j];
-                    let pij = artificial_viscosity(
-                        vij.dot(d),
-                        r2,
-                        0.5 * (rho_i + rho_j),
-                        p.c_w,
-                        p.alpha_w,
-                        p.beta_w,
-                        p.h,
-                    );
-                    let iso = pi_r + st.pressure[j] / (rho_j * rho_j) + pij;
-                    // Boundary particles carry no viscous stress of their own.
-                    let tau_j = if kj == KIND_WATER {
-                        viscous_stress(grad_v[j], p.mu_w)
-                    } else {
-                        [0.0; 3]
-                    };
-                    let ir2 = 1.0 / (rho_i * rho_i);
-                    let jr2 = 1.0 / (rho_j * rho_j);
-                    let txx = tau_i[0] * ir2 + tau_j[0] * jr2;
-                    let tyy = tau_i[1] * ir2 + tau_j[1] * jr2;
-                    let txy = tau_i[2] * ir2 + tau_j[2] * jr2;
-                    a += p.mass_w
-                        * (Vec2::new(txx * g.x + txy * g.y, txy * g.x + tyy * g.y) - iso * g);
-                } else if is_porous(kj) {
-                    let vol = p.mass_s / st.rho[j];
-                    drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p));
-                }
-            });
-            a -= drag * (p.drag_w / rho_i);
-        } else {
-            let s_i = st.stress[i];
-            let ir2 = 1.0 / (rho_i * rho_i);
-            let pbar = pore_p[i];
-            let mut pore = Vec2::ZERO;
-            let mut drag = Vec2::ZERO;
-            grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
-                let kj = st.kind[j];
-                let gf = wendland_grad_factor(r2, p);
-                let g = d * gf;
-                if kj == KIND_SOIL || is_soil_wall(kj) {
-                    // sigma = -P I + S (eq. 18); a wall shows the soil's extrapolated stress.
-                    let (rho_j, sj) = if kj == KIND_SOIL {
-                        let (s, pj) = (st.stress[j], st.pressure[j]);
-                        (st.rho[j], [s[0] - pj, s[1] - pj, s[2]])
-                    } else {
-                        let w = wall_stress[j];
-                        (p.rho0_s, [w[0], w[1], w[2]])
-                    };
-                    let jr2 = 1.0 / (rho_j * rho_j);
-                    let vij = vi - st.vel[j];
-                    let pij = artificial_viscosity(
-                        vij.dot(d),
-                        r2,
-                        0.5 * (rho_i + rho_j),
-                        p.c_s,
-                        p.alpha_s,
-                        p.beta_s,
-                        p.h,
-                    );
-                    let sxx = (s_i[0] - p_i) * ir2 + sj[0] * jr2 - pij;
-                    let syy = (s_i[1] - p_i) * ir2 + sj[1] * jr2 - pij;
-                    let sxy = s_i[2] * ir2 + sj[2] * jr2;
-                    a += p.mass_s * Vec2::new(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
-                }
-                if kj == KIND_WATER || is_boundary(kj) {
-                    let vol = p.mass_w / st.rho[j];
-                    pore += g * (vol * (st.pressure[j] - pbar));
-                    if kj == KIND_WATER {
-                        drag += (st.vel[j] - vi) * (vol * wendland_w(r2, p));
-                    }
-                }
-            });
-            a += drag * (p.drag_s / rho_i) - pore * (p.buoyancy_fraction / rho_i);
-        }
-        *acc = a + gvec;
     });
+    a - drag * (p.drag_w / rho_i)
+}
+
+fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
+    let xi = st.pos[i];
+    let vi = st.vel[i];
+    let rho_i = st.rho[i];
+    let p_i = st.pressure[i];
+    let s_i = st.stress[i];
+    let ir2 = 1.0 / (rho_i * rho_i);
+    // Effective stress of i, sigma = -P I + S (eq. 18), as (xx, yy, xy).
+    let sig_i = [s_i[0] - p_i, s_i[1] - p_i, s_i[2]];
+    let pbar = r.pore_p[i];
+    let wall_limit = -p.p_apex;
+    let mut a = Vec2::ZERO;
+    let mut pore = Vec2::ZERO;
+    let mut drag = Vec2::ZERO;
+    grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
+        let kj = st.kind[j];
+        let g = d * wendland_grad_factor(r2, p);
+        if kj == KIND_SOIL || is_soil_wall(kj) {
+            let (rho_j, sig_j) = if kj == KIND_SOIL {
+                let (s, pj) = (st.stress[j], st.pressure[j]);
+                (st.rho[j], [s[0] - pj, s[1] - pj, s[2]])
+            } else {
+                // Mirror with the weight of the soil between, compression only.
+                (
+                    rho_i,
+                    [
+                        sig_i[0].min(wall_limit),
+                        (sig_i[1] - p.soil_weight * d.y).min(wall_limit),
+                        sig_i[2],
+                    ],
+                )
+            };
+            let jr2 = 1.0 / (rho_j * rho_j);
+            let pij = artificial_viscosity(
+                (vi - st.vel[j]).dot(d),
+                r2,
+                0.5 * (rho_i + rho_j),
+                p.c_s,
+                p.alpha_s,
+                p.beta_s,
+                p.h,
+            );
+            let sxx = sig_i[0] * ir2 + sig_j[0] * jr2 - pij;
+            let syy = sig_i[1] * ir2 + sig_j[1] * jr2 - pij;
+            let sxy = sig_i[2] * ir2 + sig_j[2] * jr2;
+            a += p.mass_s * Vec2::new(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
+        }
+        if kj == KIND_WATER {
+            let vol = p.mass_w / st.rho[j];
+            pore += g * (vol * (st.pressure[j] - pbar));
+            drag += (st.vel[j] - vi) * (vol * wendland_w(r2, p));
+        } else if is_boundary(kj) {
+            // The pore pressure continued hydrostatically into the wall.
+            pore += g * (p.mass_w * p.gravity * d.y);
+        }
+    });
+    a + drag * (p.drag_s / rho_i) - pore * (p.buoyancy_fraction / rho_i)
+}
+
+pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
+    let gvec = Vec2::new(0.0, -p.gravity);
+    let mut acc = std::mem::take(&mut r.acc);
+    acc.par_iter_mut().enumerate().for_each(|(i, a)| {
+        *a = match st.kind[i] {
+            KIND_WATER => water_acc(i, st, grid, p, r) + gvec,
+            KIND_SOIL => soil_acc(i, st, grid, p, r) + gvec,
+            _ => Vec2::ZERO,
+        };
+    });
+    r.acc = acc;
 }

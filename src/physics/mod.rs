@@ -285,7 +285,8 @@ pub fn drucker_prager_plane_strain(phi_deg: f64, c: f64) -> (f64, f64) {
     (3.0 * t / root, 3.0 * c / root)
 }
 
-/// The uniform grid covering the tank and its boundary layers, cell size = kernel support.
+/// The uniform grid covering the tank and its boundary layers, cell size = kernel support
+/// divided by `cpu::grid::CELL_REACH`.
 #[derive(Debug, Clone, Copy)]
 pub struct GridSpec {
     pub x0: f32,
@@ -299,17 +300,18 @@ impl GridSpec {
     pub fn for_case(case: &CaseFile) -> GridSpec {
         let dx = case.resolution.dx;
         let support = 2.0 * case.resolution.h_over_dx * dx;
+        let cell = support / crate::cpu::grid::CELL_REACH as f64;
         let margin = (case.resolution.boundary_layers as f64 + 1.0) * dx;
         let x0 = -margin;
         let y0 = -margin;
-        let nx = ((case.tank.width + 2.0 * margin) / support).ceil() as u32 + 1;
+        let nx = ((case.tank.width + 2.0 * margin) / cell).ceil() as u32 + 1;
         // Room above the tank so splashes stay in the grid; the out-of-tank check stops a run
         // before a particle can leave it.
-        let ny = ((case.tank.height + 2.0 * margin) / support).ceil() as u32 + 1;
+        let ny = ((case.tank.height + 2.0 * margin) / cell).ceil() as u32 + 1;
         GridSpec {
             x0: x0 as f32,
             y0: y0 as f32,
-            cell: support as f32,
+            cell: cell as f32,
             nx,
             ny,
         }
