@@ -1,0 +1,480 @@
+//! Unit checks of the physics and of each CPU pass against analytic expectations.
+
+use glam::Vec2;
+use seepsph::case;
+use seepsph::cpu::{grid::Grid, stress::jaumann_rate, CpuSolver, Rates};
+use seepsph::physics::{
+    drucker_prager_plane_strain, hooke_pressure, kernel::*, mohr_coulomb_return, sqrt_j2,
+    tait_density, tait_pressure, GridSpec, Params, KIND_SOIL, KIND_WALL, KIND_WATER,
+};
+use seepsph::sim;
+use seepsph::state::State;
+
+/// A small deterministic generator (no dependency, reproducible).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+}
+
+const BASE: &str = r#"
+name = "unit"
+[tank]
+width = 1.0
+height = 1.0
+[resolution]
+dx = 0.01
+h_over_dx = 1.5
+[water]
+regions = [ { x = [0.0, 1.0], y = [0.0, 0.5] } ]
+[soil]
+density = 1540.0
+young_modulus = 1.5e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+porosity = 0.35
+permeability = 5e-4
+regions = [ { x = [0.0, 1.0], y = [0.0, 0.2] } ]
+[run]
+t_end = 1.0
+"#;
+
+fn base_params(h_over_dx: f64) -> Params {
+    let mut c = case::parse(BASE, "unit").unwrap();
+    c.resolution.h_over_dx = h_over_dx;
+    case::validate(&c).unwrap();
+    Params::from_case(&c, GridSpec::for_case(&c), 0)
+}
+
+fn lattice(n: i32, dx: f32, kind: u32, rho: f32) -> State {
+    let mut st = State::default();
+    for j in 0..n {
+        for i in 0..n {
+            st.push(
+                Vec2::new((i as f32 + 0.5) * dx, (j as f32 + 0.5) * dx),
+                kind,
+                rho,
+                [0.0; 4],
+            );
+        }
+    }
+    st
+}
+
+#[test]
+fn kernel_normalises_on_a_lattice() {
+    // The normalisation constant alpha_d = 7/(4 pi h^2) of eq. 5: on a lattice fine against h
+    // the sum of W V over an interior particle's neighbours is 1.
+    let p = base_params(1.5);
+    let dx = p.dx;
+    let mut fine = p;
+    fine.h = 4.0 * dx;
+    fine.support = 8.0 * dx;
+    fine.alpha_d = 7.0 / (4.0 * std::f32::consts::PI * fine.h * fine.h);
+    for (pp, tol) in [(fine, 1e-3f32)] {
+        let mut sum = 0.0f32;
+        let mut grad = Vec2::ZERO;
+        let mut moment = 0.0f32;
+        for j in -20..=20 {
+            for i in -20..=20 {
+                let d = Vec2::new(i as f32 * dx, j as f32 * dx);
+                let r2 = d.dot(d);
+                sum += wendland_w(r2, &pp) * dx * dx;
+                grad += -d * wendland_grad_factor(r2, &pp) * dx * dx;
+                moment += -(d.x * d.x) * wendland_grad_factor(r2, &pp) * dx * dx;
+            }
+        }
+        assert!((sum - 1.0).abs() < tol, "sum W V = {sum}");
+        assert!(grad.length() * pp.h < 1e-6, "sum grad W V = {grad}");
+        // First moment: -sum x (x) grad W V = I (the gradient of a linear field is exact).
+        assert!((moment - 1.0).abs() < tol, "moment = {moment}");
+    }
+    // At the solver's h/dx = 1.5 the lattice sum is within 1% (reported in the README).
+    let mut sum = 0.0f32;
+    for j in -5..=5 {
+        for i in -5..=5 {
+            let d = Vec2::new(i as f32 * dx, j as f32 * dx);
+            sum += wendland_w(d.dot(d), &p) * dx * dx;
+        }
+    }
+    assert!((sum - 1.0).abs() < 0.01, "h/dx=1.5 lattice sum {sum}");
+}
+
+#[test]
+fn kernel_gradient_is_antisymmetric_and_compact() {
+    let p = base_params(1.5);
+    let mut rng = Lcg(7);
+    for _ in 0..1000 {
+        let d = Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * (2.5 * p.support);
+        let r2 = d.dot(d);
+        let gij = d * wendland_grad_factor(r2, &p);
+        let gji = -d * wendland_grad_factor(r2, &p);
+        assert_eq!(gij, -gji);
+        if r2.sqrt() >= p.support {
+            assert_eq!(wendland_w(r2, &p), 0.0);
+            assert_eq!(wendland_grad_factor(r2, &p), 0.0);
+        } else {
+            // dW/dr < 0 inside the support: the gradient points from j to i... times -1.
+            assert!(wendland_grad_factor(r2, &p) <= 0.0);
+        }
+        // Numerical derivative of W agrees with the analytic gradient.
+        let r = r2.sqrt();
+        if r > 0.05 * p.h && r < p.support * 0.95 {
+            let e = 1e-4 * p.h;
+            let dw = (wendland_w((r + e) * (r + e), &p) - wendland_w((r - e) * (r - e), &p)) / (2.0 * e);
+            let analytic = wendland_grad_factor(r2, &p) * r;
+            assert!(
+                (dw - analytic).abs() <= 2e-3 * analytic.abs().max(1.0),
+                "dW/dr {dw} vs {analytic} at r = {r}"
+            );
+        }
+    }
+}
+
+#[test]
+fn tait_and_hooke_equations_of_state() {
+    let p = base_params(1.5);
+    assert_eq!(tait_pressure(p.rho0_w, &p), 0.0);
+    // P = B ((rho/rho0)^7 - 1), eq. 16
+    let rho = 1.01 * p.rho0_w;
+    let expect = p.tait_b as f64 * (1.01f64.powi(7) - 1.0);
+    assert!(((tait_pressure(rho, &p) as f64) - expect).abs() < 1e-4 * expect);
+    // Inverse of eq. 16.
+    for pr in [0.0, 100.0, 5000.0] {
+        let r = tait_density(pr, &p) as f32;
+        assert!((tait_pressure(r, &p) as f64 - pr).abs() < 1e-3 * pr.max(1.0) + 0.5);
+    }
+    // Hooke (eq. 19): P = K (rho/rho0 - 1), no tension for c = 0.
+    let r = 1.001 * p.rho0_s;
+    assert!((hooke_pressure(r, &p) - p.bulk_k * 0.001).abs() < 1e-3 * p.bulk_k * 0.001 + 1e-3);
+    assert_eq!(hooke_pressure(0.99 * p.rho0_s, &p), 0.0);
+    // K of the "elastic" choice: E / (3 (1 - 2 nu)) with E = 1.5 MPa, nu = 0.3.
+    assert!((p.bulk_k - 1.25e6).abs() < 1.0);
+    assert!((p.shear_g - 1.5e6 / 2.6).abs() < 1.0);
+}
+
+#[test]
+fn jaumann_rate_rotates_stress_under_pure_rotation() {
+    // Rigid rotation v = Omega x r: L = [[0, -W], [W, 0]]. The Jaumann rate must turn S like
+    // R S R^T with no elastic change.
+    let omega = 2.0f32;
+    let l = [0.0, -omega, omega, 0.0];
+    let s0 = [300.0f32, -200.0, 50.0, -100.0];
+    let mut s = s0;
+    let t_end = 0.5f32;
+    let n = 20000;
+    let dt = t_end / n as f32;
+    for _ in 0..n {
+        // midpoint rule, as the solver integrates
+        let k1 = jaumann_rate(s, l, 1e6);
+        let mid: [f32; 4] = std::array::from_fn(|c| s[c] + 0.5 * dt * k1[c]);
+        let k2 = jaumann_rate(mid, l, 1e6);
+        for c in 0..4 {
+            s[c] += dt * k2[c];
+        }
+    }
+    let th = omega * t_end;
+    let (c, sn) = (th.cos(), th.sin());
+    // R S R^T for in-plane components
+    let (a, b, d) = (s0[0], s0[2], s0[1]);
+    let xx = c * c * a - 2.0 * c * sn * b + sn * sn * d;
+    let yy = sn * sn * a + 2.0 * c * sn * b + c * c * d;
+    let xy = c * sn * (a - d) + (c * c - sn * sn) * b;
+    for (got, want) in [(s[0], xx), (s[1], yy), (s[2], xy), (s[3], s0[3])] {
+        assert!((got - want).abs() < 0.05, "got {got}, want {want}");
+    }
+    // Invariant preserved.
+    assert!((sqrt_j2(s) - sqrt_j2(s0)).abs() < 0.05);
+    // Pure volumetric compression: only the deviatoric parts of eq. 20 change.
+    let ds = jaumann_rate([0.0; 4], [-1.0, 0.0, 0.0, -1.0], 10.0);
+    assert!((ds[0] + ds[1] + ds[3]).abs() < 1e-4, "trace of dS = {:?}", ds);
+}
+
+#[test]
+fn mohr_coulomb_return_stays_on_or_inside_the_cap() {
+    let mut p = base_params(1.5);
+    let mut rng = Lcg(11);
+    for c in [0.0f32, 2000.0] {
+        let (a3, kc) = drucker_prager_plane_strain(30.0, c as f64);
+        p.mc_alpha3 = a3 as f32;
+        p.mc_kc = kc as f32;
+        p.p_apex = -(kc / a3) as f32;
+        for _ in 0..5000 {
+            let s: [f32; 4] = std::array::from_fn(|_| (rng.next() - 0.5) * 2e4);
+            // make it traceless
+            let tr = (s[0] + s[1] + s[3]) / 3.0;
+            let s = [s[0] - tr, s[1] - tr, s[2], s[3] - tr];
+            let pr = (rng.next() - 0.2) * 1e4;
+            let pr = pr.max(p.p_apex);
+            let r = mohr_coulomb_return(s, pr, &p);
+            let cap = (p.mc_kc + p.mc_alpha3 * pr).max(0.0);
+            assert!(sqrt_j2(r) <= cap * (1.0 + 1e-5) + 1e-3, "{:?} at P={pr}", r);
+            // Inside points are untouched; outside ones are scaled radially (same direction).
+            if sqrt_j2(s) <= cap {
+                assert_eq!(r, s);
+            } else if sqrt_j2(r) > 0.0 {
+                let k = r[0] / s[0];
+                for cpt in 0..4 {
+                    assert!((r[cpt] - k * s[cpt]).abs() < 1e-2 * s[cpt].abs().max(1.0));
+                }
+            }
+        }
+    }
+    // Plane-strain match of eq. cap S_f = c + P tan(phi) (Drucker-Prager constants).
+    let (a3, kc) = drucker_prager_plane_strain(30.0, 1000.0);
+    assert!((a3 - 3.0 * 30f64.to_radians().tan() / 13f64.sqrt()).abs() < 1e-12);
+    assert!((kc - 3000.0 / 13f64.sqrt()).abs() < 1e-9);
+}
+
+#[test]
+fn neighbour_search_equals_brute_force() {
+    let mut p = base_params(1.5);
+    // A random cloud over the tank, with coincident particles and particles on the edges.
+    let mut rng = Lcg(3);
+    let mut st = State::default();
+    for _ in 0..3000 {
+        let x = Vec2::new(rng.next() * 1.0, rng.next() * 1.0);
+        st.push(x, KIND_WATER, 1000.0, [0.0; 4]);
+    }
+    for k in 0..50 {
+        let x = st.pos[k];
+        st.push(x, KIND_SOIL, 1540.0, [0.0; 4]); // coincident
+    }
+    for k in 0..40 {
+        let t = k as f32 / 40.0;
+        st.push(Vec2::new(t, 0.0), KIND_WALL, 1000.0, [0.0; 4]);
+        st.push(Vec2::new(0.0, t), KIND_WALL, 1000.0, [0.0; 4]);
+        st.push(Vec2::new(p.grid_x0, t), KIND_WALL, 1000.0, [0.0; 4]); // on the grid edge
+    }
+    p.n_particles = st.len() as u32;
+    let mut grid = Grid::default();
+    grid.build(&st.pos, &p);
+    // The counting sort: counts sum to N, starts are the exclusive scan, cells in order.
+    assert_eq!(grid.count.iter().sum::<u32>() as usize, st.len());
+    assert_eq!(*grid.start.last().unwrap() as usize, st.len());
+    for c in 0..grid.count.len() {
+        let slice = &grid.sorted[grid.start[c] as usize..grid.start[c + 1] as usize];
+        assert!(slice.windows(2).all(|w| w[0] < w[1]), "cell {c} not ascending");
+        assert!(slice.iter().all(|&i| grid.cell_of[i as usize] as usize == c));
+    }
+    let s2 = p.support * p.support;
+    for i in (0..st.len()).step_by(7) {
+        let mut got = Vec::new();
+        grid.for_each_neighbour(st.pos[i], &st.pos, &p, |j, _, _| got.push(j));
+        got.sort();
+        let want: Vec<usize> = (0..st.len())
+            .filter(|&j| (st.pos[i] - st.pos[j]).length_squared() < s2)
+            .collect();
+        assert_eq!(got, want, "neighbours of {i}");
+    }
+}
+
+/// A uniform block of water over a uniform block of soil (both on one lattice), no walls.
+fn two_phase_block(p: &Params, n: i32) -> State {
+    let dx = p.dx;
+    let mut st = lattice(n, dx, KIND_SOIL, p.rho0_s);
+    let w = lattice(n, dx, KIND_WATER, p.rho0_w);
+    for i in 0..w.len() {
+        st.push(w.pos[i], KIND_WATER, p.rho0_w, [0.0; 4]);
+    }
+    st
+}
+
+fn rates_of(st: &mut State, p: &mut Params) -> Rates {
+    p.n_particles = st.len() as u32;
+    seepsph::cpu::integrate::eos_all(st, p);
+    let mut grid = Grid::default();
+    let mut r = Rates::new(st.len());
+    CpuSolver::compute_rates(st, &mut grid, p, &mut r);
+    r
+}
+
+#[test]
+fn velocity_gradient_of_a_linear_field_is_exact_inside() {
+    let mut p = base_params(1.5);
+    let mut st = lattice(30, p.dx, KIND_WATER, p.rho0_w);
+    // v = A x with A = [[0.3, -0.2], [0.5, 0.1]]
+    for i in 0..st.len() {
+        let x = st.pos[i];
+        st.vel[i] = Vec2::new(0.3 * x.x - 0.2 * x.y, 0.5 * x.x + 0.1 * x.y);
+    }
+    let r = rates_of(&mut st, &mut p);
+    let centre = (15 * 30 + 15) as usize;
+    let l = r.grad_v[centre];
+    // The lattice moment at h/dx = 1.5 is 0.997 (kernel test): exact to 0.5%.
+    for (got, want) in l.iter().zip([0.3, -0.2, 0.5, 0.1]) {
+        assert!((got - want).abs() < 5e-3, "grad v = {:?}", l);
+    }
+    // Continuity (eq. 13): D rho / Dt = -rho div v.
+    let div = 0.4;
+    assert!((r.drho[centre] + p.rho0_w * div).abs() < 5e-3 * p.rho0_w * div, "{}", r.drho[centre]);
+}
+
+#[test]
+fn darcy_drag_on_water_and_soil_matches_the_continuum() {
+    let mut p = base_params(1.5);
+    let mut st = two_phase_block(&p, 24);
+    let dv = Vec2::new(0.002, -0.001);
+    for i in 0..st.len() {
+        if st.kind[i] == KIND_WATER {
+            st.vel[i] = dv;
+        }
+    }
+    p.gravity = 0.0;
+    let r = rates_of(&mut st, &mut p);
+    let n = p.porosity;
+    let gamma_w = p.rho0_w * 9.81;
+    let k = 5e-4f32;
+    let centre = (12 * 24 + 12) as usize;
+    let water_centre = centre + 24 * 24;
+    // Water: -R/(n rho_w) = -n gamma_w (v_w - v_s) / (k rho_w), the paper's f/rho_w.
+    let want_w = -dv * (n * gamma_w / (k * p.rho0_w));
+    let got_w = r.acc[water_centre];
+    assert!((got_w - want_w).length() < 0.01 * want_w.length(), "{got_w} vs {want_w}");
+    // Soil: +R/rho_s with R = n^2 gamma_w (v_w - v_s)/k (mixture coupling).
+    let want_s = dv * (n * n * gamma_w / (k * p.rho0_s));
+    let got_s = r.acc[centre];
+    assert!((got_s - want_s).length() < 0.01 * want_s.length(), "{got_s} vs {want_s}");
+    // Physical momentum is exchanged, not created: water particles stand for n m_w of pore
+    // water, so n m_w a_w + m_s a_s sums to zero over the block.
+    let mut total = Vec2::ZERO;
+    for i in 0..st.len() {
+        total += if st.kind[i] == KIND_WATER {
+            r.acc[i] * (n * p.mass_w)
+        } else {
+            r.acc[i] * p.mass_s
+        };
+    }
+    let scale = (want_s * p.mass_s).length() * st.len() as f32;
+    assert!(total.length() < 1e-4 * scale, "net exchange {total}");
+}
+
+#[test]
+fn pair_forces_conserve_momentum_in_an_isolated_cluster() {
+    let mut p = base_params(1.5);
+    p.gravity = 0.0;
+    let mut rng = Lcg(5);
+    for kind in [KIND_WATER, KIND_SOIL] {
+        let rho0 = if kind == KIND_WATER { p.rho0_w } else { p.rho0_s };
+        let mut st = State::default();
+        for j in 0..20 {
+            for i in 0..20 {
+                let jitter = Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * (0.3 * p.dx);
+                let x = Vec2::new(0.3 + i as f32 * p.dx, 0.3 + j as f32 * p.dx) + jitter;
+                let s: [f32; 4] = [rng.next() * 50.0, -rng.next() * 50.0, rng.next() * 20.0, 0.0];
+                st.push(x, kind, rho0 * (1.0 + 0.002 * rng.next()), s);
+                let last = st.len() - 1;
+                st.vel[last] = Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * 0.1;
+            }
+        }
+        let r = rates_of(&mut st, &mut p);
+        let mass = if kind == KIND_WATER { p.mass_w } else { p.mass_s };
+        let total: Vec2 = r.acc.iter().map(|a| *a * mass).sum();
+        let scale: f32 = r.acc.iter().map(|a| a.length() * mass).sum();
+        assert!(scale > 0.0);
+        assert!(total.length() < 1e-4 * scale, "kind {kind}: net force {total} of {scale}");
+    }
+}
+
+#[test]
+fn saturated_soil_at_rest_carries_only_its_submerged_weight() {
+    // A soil layer under water, initialised geostatic with gamma' = (1 - n)(rho_g - rho_w) g.
+    // If the model's buoyancy and drag were inconsistent with that (e.g. the full pore
+    // pressure gradient on the skeleton), the layer would start to move.
+    let text = r#"
+name = "rest"
+[tank]
+width = 0.2
+height = 0.4
+[resolution]
+dx = 0.01
+[water]
+regions = [ { x = [0.0, 0.2], y = [0.0, 0.25] } ]
+[soil]
+density = 1540.0
+young_modulus = 1.5e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+porosity = 0.35
+permeability = 5e-4
+regions = [ { x = [0.0, 0.2], y = [0.0, 0.12] } ]
+[run]
+t_end = 0.3
+"#;
+    let c = case::parse(text, "rest").unwrap();
+    case::validate(&c).unwrap();
+    let s = sim::setup(&c);
+    let mut solver = CpuSolver::new(s.params, s.state);
+    while solver.time < 0.3 {
+        solver.step(1.0).unwrap();
+    }
+    let st = solver.state.by_id();
+    let gamma_sub = s.derived.submerged_unit_weight as f32;
+    let mut max_disp = 0.0f32;
+    let (mut sig, mut want) = (0.0f32, 0.0f32);
+    for i in 0..st.len() {
+        if st.kind[i] == KIND_SOIL {
+            max_disp = max_disp.max((st.pos[i] - st.pos0[i]).length());
+            let x = st.pos0[i];
+            if x.y < 0.06 && x.x > 0.05 && x.x < 0.15 {
+                sig += -(st.stress[i][1] - st.pressure[i]);
+                want += gamma_sub * (0.12 - x.y);
+            }
+        }
+    }
+    assert!(max_disp < 0.1 * c.resolution.dx as f32, "soil moved {max_disp} m");
+    assert!((sig / want - 1.0).abs() < 0.1, "sigma'_yy / gamma' depth = {}", sig / want);
+}
+
+#[test]
+fn sliding_block_decelerates_by_its_friction() {
+    // A dry block sliding at 1 m/s on the floor: Coulomb friction with the plane-strain
+    // Drucker-Prager match mu = 3 alpha (~ tan phi_mob) stops it at about mu g.
+    let text = r#"
+name = "slide"
+[tank]
+width = 0.5
+height = 0.2
+[resolution]
+dx = 0.004
+[soil]
+density = 2650.0
+young_modulus = 0.84e6
+poisson_ratio = 0.3
+friction_angle = 19.8
+regions = [ { x = [0.05, 0.15], y = [0.0, 0.04] } ]
+[run]
+t_end = 0.2
+"#;
+    let c = case::parse(text, "slide").unwrap();
+    case::validate(&c).unwrap();
+    let s = sim::setup(&c);
+    let mu = s.params.mc_alpha3;
+    let mut solver = CpuSolver::new(s.params, s.state);
+    for i in 0..solver.state.len() {
+        if solver.state.kind[i] == KIND_SOIL {
+            solver.state.vel[i].x = 1.0;
+        }
+    }
+    let mean_u = |st: &State| {
+        let (mut u, mut n) = (0.0, 0);
+        for i in 0..st.len() {
+            if st.kind[i] == KIND_SOIL {
+                u += st.vel[i].x;
+                n += 1;
+            }
+        }
+        u / n as f32
+    };
+    while solver.time < 0.15 {
+        solver.step(1.0).unwrap();
+    }
+    let decel = (1.0 - mean_u(&solver.state)) / solver.time as f32;
+    let want = mu * 9.81;
+    assert!(
+        decel > 0.7 * want && decel < 1.3 * want,
+        "deceleration {decel} m/s^2 against mu g = {want}"
+    );
+}
