@@ -79,7 +79,7 @@ pub struct CpuSolver {
     pub time: f64,
     pub steps: u64,
     pub last_dt: f32,
-    phases: (bool, bool),
+    phases: timestep::Phases,
 }
 
 impl CpuSolver {

@@ -3,7 +3,7 @@
 //! 0.125 h^2 / nu and the explicit-drag limit 1 / (drag_w/rho_w + drag_s/rho_s).
 
 use super::Rates;
-use crate::physics::{Params, KIND_SOIL, KIND_WATER};
+use crate::physics::{is_porous, Params, KIND_SOIL, KIND_WATER};
 use crate::state::State;
 use rayon::prelude::*;
 
@@ -17,30 +17,42 @@ pub fn max_speed_accel(st: &State, r: &Rates) -> (f32, f32) {
 }
 
 /// The constant limits of a case (viscous and drag), from Params.
-pub fn constant_limit(p: &Params, has_water: bool, has_soil: bool) -> f32 {
+pub fn constant_limit(p: &Params, ph: Phases) -> f32 {
     let mut dt = f32::INFINITY;
-    if has_water && p.mu_w > 0.0 {
+    if ph.water && p.mu_w > 0.0 {
         dt = dt.min(0.125 * p.h * p.h * p.rho0_w / p.mu_w);
     }
-    if has_water && has_soil && p.drag_w > 0.0 {
-        dt = dt.min(1.0 / (p.drag_w / p.rho0_w + p.drag_s / p.rho0_s));
+    if ph.water && ph.porous && p.drag_w > 0.0 {
+        let rate_s = if ph.soil { p.drag_s / p.rho0_s } else { 0.0 };
+        dt = dt.min(1.0 / (p.drag_w / p.rho0_w + rate_s));
     }
     dt
 }
 
-/// Phases present in a state: (water, soil).
-pub fn phases(st: &State) -> (bool, bool) {
-    (st.kind.contains(&KIND_WATER), st.kind.contains(&KIND_SOIL))
+/// What a state holds: water, free soil, and any porous soil (free or held).
+#[derive(Debug, Clone, Copy)]
+pub struct Phases {
+    pub water: bool,
+    pub soil: bool,
+    pub porous: bool,
 }
 
-pub fn time_step(st: &State, r: &Rates, p: &Params, (has_water, has_soil): (bool, bool)) -> f32 {
+pub fn phases(st: &State) -> Phases {
+    Phases {
+        water: st.kind.contains(&KIND_WATER),
+        soil: st.kind.contains(&KIND_SOIL),
+        porous: st.kind.iter().any(|&k| is_porous(k)),
+    }
+}
+
+pub fn time_step(st: &State, r: &Rates, p: &Params, ph: Phases) -> f32 {
     let (vmax, amax) = max_speed_accel(st, r);
-    let c = if has_water { p.c_w } else { 0.0 }.max(if has_soil { p.c_s } else { 0.0 });
+    let c = if ph.water { p.c_w } else { 0.0 }.max(if ph.soil { p.c_s } else { 0.0 });
     let dt_cfl = p.cfl * p.h / (c + vmax);
     let dt_force = if amax > 0.0 {
         0.25 * (p.h / amax).sqrt()
     } else {
         f32::INFINITY
     };
-    dt_cfl.min(dt_force).min(constant_limit(p, has_water, has_soil))
+    dt_cfl.min(dt_force).min(constant_limit(p, ph))
 }

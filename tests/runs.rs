@@ -1,0 +1,99 @@
+//! Short whole runs whose outcome physics fixes: water at rest stays at rest with the
+//! hydrostatic pressure and inside its walls; a thin pile holds two different water levels
+//! without a spurious circulation.
+
+use seepsph::case;
+use seepsph::cpu::CpuSolver;
+use seepsph::physics::{KIND_SOIL, KIND_WATER};
+use seepsph::sim;
+
+fn solver_for(text: &str) -> (case::CaseFile, CpuSolver) {
+    let c = case::parse(text, "test").unwrap();
+    case::validate(&c).unwrap();
+    let s = sim::setup(&c);
+    (c, CpuSolver::new(s.params, s.state))
+}
+
+#[test]
+fn hydrostatic_column_stays_at_rest() {
+    let text = std::fs::read_to_string("cases/hydrostatic.toml").unwrap();
+    let (c, mut solver) = solver_for(&text);
+    let depth = c.water_depth();
+    let g = c.gravity;
+    while solver.time < 0.3 {
+        solver.step(1.0).unwrap();
+    }
+    let st = solver.state.by_id();
+    let p = solver.params;
+    let (mut vmax, mut e2, mut n2) = (0.0f64, 0.0f64, 0.0f64);
+    for i in 0..st.len() {
+        if st.kind[i] != KIND_WATER {
+            continue;
+        }
+        let x = st.pos[i];
+        // No particle through a wall: every water particle is inside the tank interior.
+        assert!(
+            x.x > 0.0 && x.x < c.tank.width as f32 && x.y > 0.0,
+            "water particle {i} at {x} is outside the tank"
+        );
+        vmax = vmax.max(st.vel[i].length() as f64);
+        let y = x.y as f64;
+        if y < depth - 3.0 * c.resolution.dx {
+            let want = p.rho0_w as f64 * g * (depth - y);
+            e2 += (st.pressure[i] as f64 - want).powi(2);
+            n2 += want * want;
+        }
+    }
+    let scale = (g * depth).sqrt();
+    assert!(vmax < 0.01 * scale, "max speed {vmax} m/s against sqrt(gH) = {scale}");
+    let l2 = (e2 / n2).sqrt();
+    assert!(l2 < 0.03, "relative L2 pressure error {l2}");
+}
+
+#[test]
+fn thin_pile_holds_two_levels_without_circulation() {
+    // 0.25 m of water on one side of a 1 cm pile, 0.10 m on the other, over 5 cm of sand.
+    // In kodaka2001 a boundary particle with one pressure for both sides drove ~3 cm/s of
+    // circulation on the deep side; with walls that mirror the particle they meet the water
+    // stays still away from the (slow, ~1 mm/s) seepage through the sand.
+    let text = r#"
+name = "pile"
+[tank]
+width = 0.3
+height = 0.3
+[resolution]
+dx = 0.01
+[water]
+regions = [ { x = [0.0, 0.145], y = [0.0, 0.25] }, { x = [0.155, 0.3], y = [0.0, 0.10] } ]
+[soil]
+density = 1540.0
+young_modulus = 1.5e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+porosity = 0.35
+permeability = 5e-4
+regions = [ { x = [0.0, 0.3], y = [0.0, 0.05] } ]
+[sheet_pile]
+x = 0.15
+thickness = 0.01
+top = 0.28
+embedment = 0.03
+[run]
+t_end = 0.3
+"#;
+    let (_c, mut solver) = solver_for(text);
+    while solver.time < 0.3 {
+        solver.step(1.0).unwrap();
+    }
+    let st = &solver.state;
+    let mut vmax = 0.0f32;
+    for i in 0..st.len() {
+        if st.kind[i] == KIND_WATER && st.pos[i].y > 0.1 {
+            vmax = vmax.max(st.vel[i].length());
+        }
+        if st.kind[i] == KIND_SOIL {
+            assert!(st.pos[i].y > 0.0, "soil through the floor");
+        }
+    }
+    assert!(vmax < 0.01, "free water above the sand moves at {vmax} m/s");
+}
