@@ -3,6 +3,7 @@
 
 pub mod case;
 pub mod cpu;
+pub mod gpu;
 pub mod output;
 pub mod physics;
 pub mod sim;

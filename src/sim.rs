@@ -101,16 +101,11 @@ impl Probes {
 
     /// Free-surface height at x: the highest water particle within dx of x, plus dx/2.
     fn level(&self, st: &State, x: f64) -> f64 {
-        let mut top = f64::NAN;
-        for i in 0..st.len() {
-            if st.kind[i] == KIND_WATER && ((st.pos[i].x as f64) - x).abs() < self.dx {
-                let y = st.pos[i].y as f64 + 0.5 * self.dx;
-                if !(top >= y) {
-                    top = y;
-                }
-            }
-        }
-        top
+        (0..st.len())
+            .filter(|&i| st.kind[i] == KIND_WATER && ((st.pos[i].x as f64) - x).abs() < self.dx)
+            .map(|i| st.pos[i].y as f64 + 0.5 * self.dx)
+            .reduce(f64::max)
+            .unwrap_or(f64::NAN)
     }
 
     pub fn row(&self, st: &State, t: f64, dt: f64, step: u64) -> SeriesRow {
@@ -229,6 +224,7 @@ pub fn run(
     let t0 = Instant::now();
     let (mut dt_min, mut dt_max) = (f64::INFINITY, 0.0f64);
     let mut error = None;
+    let (mut last_row_step, mut last_dt) = (0u64, 0.0f64);
     let eps = 1e-12;
     loop {
         let t = solver.time();
@@ -242,6 +238,7 @@ pub fn run(
         let cap = (next_out - t).min(limits.t_end - t).max(eps);
         match solver.step(cap) {
             Ok(dt) => {
+                last_dt = dt as f64;
                 dt_min = dt_min.min(dt as f64);
                 dt_max = dt_max.max(dt as f64);
                 let t = solver.time();
@@ -249,11 +246,12 @@ pub fn run(
                     let n = solver.steps();
                     let row = probes.row(solver.state(), t, dt as f64, n);
                     series.write(&row)?;
+                    last_row_step = n;
                     while next_out <= t + 1e-9 * interval {
                         next_out += interval;
                     }
                 }
-                if progress && solver.steps() % 20 == 0 {
+                if progress && solver.steps().is_multiple_of(20) {
                     let el = t0.elapsed().as_secs_f64();
                     bar.set_position(if limits.max_steps > 0 {
                         solver.steps()
@@ -277,6 +275,12 @@ pub fn run(
                 break;
             }
         }
+    }
+    if error.is_none() && last_row_step != solver.steps() {
+        // The final state, when the run stopped between output times (--steps).
+        let (t, n) = (solver.time(), solver.steps());
+        let row = probes.row(solver.state(), t, last_dt, n);
+        series.write(&row)?;
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();

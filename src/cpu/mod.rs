@@ -111,21 +111,25 @@ impl CpuSolver {
     /// by `dt_cap` (to land on output times). Returns the dt used.
     pub fn step(&mut self, dt_cap: f64) -> Result<f32, StepError> {
         let p = self.params;
-        if self.steps % REORDER_EVERY == 0 {
+        if self.steps.is_multiple_of(REORDER_EVERY) {
             // Particles in cell order: neighbours sit close in memory. Deterministic.
             self.grid.build(&self.state.pos, &p);
             let order = self.grid.sorted.clone();
             self.state.permute(&order);
         }
         Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
-        let dt = timestep::time_step(&self.state, &self.rates, &p, self.phases).min(dt_cap as f32);
+        let dt_limit = timestep::time_step(&self.state, &self.rates, &p, self.phases);
+        // A step shortened to land on an output time or t_end advances the clock by exactly
+        // the remaining time (f64), so no sliver of f32 rounding is left for another step.
+        let capped = (dt_cap as f32) < dt_limit;
+        let dt = if capped { dt_cap as f32 } else { dt_limit };
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
         // does not write (boundary positions, held soil) keep their y^n values.
         self.start.clone_from(&self.state);
         integrate::integrate(&self.start, &self.rates, dt, Stage::Predictor, &p, &mut self.state);
         Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
         integrate::integrate(&self.start, &self.rates, dt, Stage::Corrector, &p, &mut self.state);
-        self.time += dt as f64;
+        self.time += if capped { dt_cap } else { dt as f64 };
         self.steps += 1;
         self.last_dt = dt;
         self.check()?;
@@ -158,10 +162,12 @@ pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), S
             None
         };
         if let Some(field) = bad_field {
-            return Err(StepError::NonFinite { step, time, id: i, kind, field });
+            let id = st.id[i] as usize;
+            return Err(StepError::NonFinite { step, time, id, kind, field });
         }
         if x.x < p.grid_x0 || x.x > x1 || x.y < p.grid_y0 || x.y > y1 {
-            return Err(StepError::LeftTank { step, time, id: i, kind, x: x.x, y: x.y });
+            let id = st.id[i] as usize;
+            return Err(StepError::LeftTank { step, time, id, kind, x: x.x, y: x.y });
         }
     }
     Ok(())

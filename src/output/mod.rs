@@ -60,7 +60,7 @@ impl SeriesRow {
     pub fn csv(&self) -> String {
         let f = |v: f64| {
             if v.is_finite() {
-                format!("{v:.9e}")
+                format!("{v:e}")
             } else {
                 "nan".to_string()
             }

@@ -1,0 +1,222 @@
+// Shared by every pass: prepended (by src/gpu/shader.rs) to each pass file before compilation.
+// The Params struct mirrors src/physics/mod.rs field for field (scalars only, 4-byte aligned,
+// so no implicit padding); tests/gpu_layout.rs checks size and offsets against the Rust struct.
+// Function names follow src/physics (kernel.rs, mod.rs) and src/cpu.
+
+struct Params {
+    h: f32,
+    support: f32,
+    alpha_d: f32,
+    dx: f32,
+    grid_x0: f32,
+    grid_y0: f32,
+    cell_size: f32,
+    grid_nx: u32,
+    grid_ny: u32,
+    n_particles: u32,
+    gravity: f32,
+    cfl: f32,
+    rho0_w: f32,
+    tait_b: f32,
+    tait_gamma: f32,
+    c_w: f32,
+    mu_w: f32,
+    alpha_w: f32,
+    beta_w: f32,
+    mass_w: f32,
+    delta_w: f32,
+    rho0_s: f32,
+    bulk_k: f32,
+    shear_g: f32,
+    c_s: f32,
+    mc_alpha3: f32,
+    mc_kc: f32,
+    p_apex: f32,
+    rho_apex_s: f32,
+    alpha_s: f32,
+    beta_s: f32,
+    mass_s: f32,
+    soil_weight: f32,
+    drag_w: f32,
+    drag_s: f32,
+    buoyancy_fraction: f32,
+    porosity: f32,
+    tank_w: f32,
+    tank_h: f32,
+}
+
+// Particle kinds (src/physics/mod.rs).
+const KIND_WATER: u32 = 0u;
+const KIND_SOIL: u32 = 1u;
+const KIND_WALL: u32 = 2u;
+const KIND_PILE: u32 = 3u;
+const KIND_GRID: u32 = 4u;
+
+// Cells per kernel support (cpu::grid::CELL_REACH).
+const CELL_REACH: i32 = 1;
+
+// Walls and pile: fixed, impermeable, seen by both phases.
+fn is_boundary(kind: u32) -> bool {
+    return kind == KIND_WALL || kind == KIND_PILE;
+}
+
+// What the soil sees as a wall: boundaries and held soil.
+fn is_soil_wall(kind: u32) -> bool {
+    return kind >= KIND_WALL;
+}
+
+// What the water sees as porous soil (drag): free and held soil.
+fn is_porous(kind: u32) -> bool {
+    return kind == KIND_SOIL || kind == KIND_GRID;
+}
+
+// Quintic Wendland kernel in 2D (eq. 5), W(r) for r^2 = r2; zero outside the support.
+fn wendland_w(r2: f32, p: Params) -> f32 {
+    let q = sqrt(r2) / p.h;
+    if q >= 2.0 {
+        return 0.0;
+    }
+    let t = 1.0 - 0.5 * q;
+    let t2 = t * t;
+    return p.alpha_d * t2 * t2 * (2.0 * q + 1.0);
+}
+
+// F with grad_i W_ij = F * (x_i - x_j): dW/dr / r = -5 alpha_d (1 - q/2)^3 / h^2.
+fn wendland_grad_factor(r2: f32, p: Params) -> f32 {
+    let q = sqrt(r2) / p.h;
+    if q >= 2.0 {
+        return 0.0;
+    }
+    let t = 1.0 - 0.5 * q;
+    return -5.0 * p.alpha_d * t * t * t / (p.h * p.h);
+}
+
+// Tait equation of state (16): P = B ((rho/rho0)^lambda - 1).
+fn tait_pressure(rho: f32, p: Params) -> f32 {
+    return p.tait_b * (pow(rho / p.rho0_w, p.tait_gamma) - 1.0);
+}
+
+// Hooke pressure of the soil skeleton (19) with the tension cut-off at the apex.
+fn hooke_pressure(rho: f32, p: Params) -> f32 {
+    return max(p.bulk_k * (rho / p.rho0_s - 1.0), p.p_apex);
+}
+
+// sqrt(J2) of a plane-strain deviatoric stress (sxx, syy, sxy, szz).
+fn sqrt_j2(s: vec4<f32>) -> f32 {
+    return sqrt(0.5 * (s.x * s.x + s.y * s.y + s.w * s.w) + s.z * s.z);
+}
+
+// Mohr-Coulomb return (Drucker-Prager plane-strain match): scale the deviatoric stress back
+// onto the cap k_c + 3 alpha P when it lies outside; no shear at or below the apex.
+fn mohr_coulomb_return(s: vec4<f32>, pressure: f32, p: Params) -> vec4<f32> {
+    let cap = max(p.mc_kc + p.mc_alpha3 * pressure, 0.0);
+    let j = sqrt_j2(s);
+    if j > cap {
+        var r = 0.0;
+        if j > 0.0 {
+            r = cap / j;
+        }
+        return s * r;
+    }
+    return s;
+}
+
+// floor(a / b) as Rust computes `(a / b).floor() as i32` in f32: the quotient correctly
+// rounded (round to nearest, ties to even), then floored. WGSL allows f32 division to be
+// off by 2.5 ulp, which would move particles that sit on a cell edge into the neighbouring
+// cell; this does the division exactly on the integer significands, so the cell index equals
+// the CPU's bit for bit on every adapter. b must be positive and normal (the cell size).
+// NaN gives 0 and +inf gives i32 max, like Rust's saturating cast; the result saturates.
+fn div_floor_rn(a: f32, b: f32) -> i32 {
+    let ab = bitcast<u32>(a);
+    let mag = ab & 0x7fffffffu;
+    if mag > 0x7f800000u {
+        return 0; // NaN
+    }
+    let negative = (ab >> 31u) != 0u;
+    let ea = i32(mag >> 23u);
+    if ea == 0 {
+        // Zero or subnormal: |a / b| < 1 for any normal cell size b >= 2^-100.
+        if negative && mag != 0u {
+            return -1;
+        }
+        return 0;
+    }
+    if ea == 255 {
+        if negative {
+            return -2147483647 - 1;
+        }
+        return 2147483647;
+    }
+    let bb = bitcast<u32>(b);
+    let eb = i32((bb >> 23u) & 0xffu);
+    let mb = (bb & 0x7fffffu) | 0x800000u;
+    var ma = (mag & 0x7fffffu) | 0x800000u;
+    // |a| / b = (ma / mb) 2^e; bring ma / mb into [1, 2).
+    var e = ea - eb;
+    var r = ma;
+    if r < mb {
+        r = r << 1u;
+        e = e - 1;
+    }
+    // Long division: 24 significant bits of the quotient and the remainder.
+    var q = 1u;
+    r = r - mb;
+    for (var k = 0; k < 23; k = k + 1) {
+        r = r << 1u;
+        q = q << 1u;
+        if r >= mb {
+            r = r - mb;
+            q = q | 1u;
+        }
+    }
+    // Round to nearest, ties to even.
+    let r2 = r << 1u;
+    if r2 > mb || (r2 == mb && (q & 1u) == 1u) {
+        q = q + 1u;
+        if q == 0x1000000u {
+            q = 0x800000u;
+            e = e + 1;
+        }
+    }
+    // |a / b| rounded = q 2^(e - 23); floor of the signed value.
+    let sh = e - 23;
+    var ip: u32; // integer part of the magnitude
+    var frac = false; // magnitude has a fractional part
+    if sh >= 0 {
+        if sh >= 8 {
+            // q 2^sh >= 2^31: saturate.
+            if negative {
+                return -2147483647 - 1;
+            }
+            return 2147483647;
+        }
+        ip = q << u32(sh);
+    } else if sh <= -25 {
+        ip = 0u;
+        frac = true;
+    } else {
+        let s = u32(-sh);
+        ip = q >> s;
+        frac = (q & ((1u << s) - 1u)) != 0u;
+    }
+    if negative {
+        if frac {
+            return -i32(ip) - 1;
+        }
+        return -i32(ip);
+    }
+    return i32(ip);
+}
+
+// Cell coordinates of a position, clamped into the grid (cpu::grid::cell_coords).
+fn cell_coords(x: vec2<f32>, p: Params) -> vec2<i32> {
+    let cx = div_floor_rn(x.x - p.grid_x0, p.cell_size);
+    let cy = div_floor_rn(x.y - p.grid_y0, p.cell_size);
+    return vec2<i32>(clamp(cx, 0, i32(p.grid_nx) - 1), clamp(cy, 0, i32(p.grid_ny) - 1));
+}
+
+// Linear index of the workgroup in a dispatch folded into y (more than 65535 workgroups).
+fn folded_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wid.x + wid.y * nwg.x;
+}

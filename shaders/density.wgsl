@@ -1,0 +1,100 @@
+// Density rate, velocity gradient and pore pressure: one gather per particle, the same
+// computation and neighbour order as cpu::density::density_strain_rate (rows cy-1..cy+1,
+// each row's cells contiguous in `sorted`, ascending particle index inside a cell).
+//   drho   = sum_j m (v_i - v_j) . grad_i W_ij (own phase and its walls) + delta-SPH (water)
+//   grad_v = sum_j V_j (v_j - v_i) (x) grad_i W_ij as [dvx/dx, dvx/dy, dvy/dx, dvy/dy]
+//   pore_p = Shepard average of the water pressure around a soil particle
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read> vel: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> rho: array<f32>;
+@group(0) @binding(4) var<storage, read> pressure: array<f32>;
+@group(0) @binding(5) var<storage, read> kind: array<u32>;
+@group(0) @binding(6) var<storage, read> start: array<u32>;
+@group(0) @binding(7) var<storage, read> sorted: array<u32>;
+@group(0) @binding(8) var<storage, read_write> drho_out: array<f32>;
+@group(0) @binding(9) var<storage, read_write> grad_v_out: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read_write> pore_p_out: array<f32>;
+
+// delta-SPH diffusion of one water pair with the hydrostatic part removed
+// (cpu::density::delta_diffusion); d = x_i - x_j, grad_i W_ij = f d.
+fn delta_diffusion(rho_i: f32, rho_j: f32, d: vec2<f32>, r2: f32, f: f32, p: Params) -> f32 {
+    let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w);
+    let psi = rho_i - rho_j + hydro;
+    return 2.0 * p.delta_w * p.h * p.c_w * (p.mass_w / rho_j) * psi * f * r2 / (r2 + 0.01 * p.h * p.h);
+}
+
+@compute @workgroup_size(WG_SIZE)
+fn density_strain_rate(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
+    if i >= params.n_particles {
+        return;
+    }
+    let ki = kind[i];
+    if ki != KIND_WATER && ki != KIND_SOIL {
+        drho_out[i] = 0.0;
+        grad_v_out[i] = vec4<f32>(0.0);
+        pore_p_out[i] = 0.0;
+        return;
+    }
+    let water = ki == KIND_WATER;
+    let mass = select(params.mass_s, params.mass_w, water);
+    let rho_i = rho[i];
+    let vi = vel[i];
+    let xi = pos[i];
+    var drho = 0.0;
+    var l = vec4<f32>(0.0);
+    var pw_sum = 0.0;
+    var w_sum = 0.0;
+
+    let cc = cell_coords(xi, params);
+    let s2 = params.support * params.support;
+    let nx = i32(params.grid_nx);
+    let y_lo = max(cc.y - CELL_REACH, 0);
+    let y_hi = min(cc.y + CELL_REACH, i32(params.grid_ny) - 1);
+    for (var yy = y_lo; yy <= y_hi; yy = yy + 1) {
+        let row = yy * nx;
+        let c0 = u32(row + max(cc.x - CELL_REACH, 0));
+        let c1 = u32(row + min(cc.x + CELL_REACH, nx - 1));
+        let end = start[c1 + 1u];
+        for (var t = start[c0]; t < end; t = t + 1u) {
+            let j = sorted[t];
+            let d = xi - pos[j];
+            let r2 = d.x * d.x + d.y * d.y;
+            if r2 >= s2 {
+                continue;
+            }
+            let kj = kind[j];
+            let same = select(kj == KIND_SOIL, kj == KIND_WATER, water);
+            let wall = select(is_soil_wall(kj), is_boundary(kj), water);
+            if same || wall {
+                let f = wendland_grad_factor(r2, params);
+                let g = d * f;
+                let dv = vel[j] - vi;
+                // eq. 13 with v_i - v_j = -dv
+                drho = drho - mass * (dv.x * g.x + dv.y * g.y);
+                if same && water && params.delta_w > 0.0 {
+                    drho = drho + delta_diffusion(rho_i, rho[j], d, r2, f, params);
+                }
+                let gv = g * (mass / select(rho_i, rho[j], same));
+                l = l + vec4<f32>(dv.x * gv.x, dv.x * gv.y, dv.y * gv.x, dv.y * gv.y);
+            } else if !water && kj == KIND_WATER {
+                let w = wendland_w(r2, params) * (params.mass_w / rho[j]);
+                pw_sum = pw_sum + w * pressure[j];
+                w_sum = w_sum + w;
+            }
+        }
+    }
+    var pore = 0.0;
+    if w_sum > 0.0 {
+        pore = pw_sum / w_sum;
+    }
+    drho_out[i] = drho;
+    grad_v_out[i] = l;
+    pore_p_out[i] = pore;
+}

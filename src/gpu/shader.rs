@@ -1,0 +1,37 @@
+//! WGSL sources and their composition. `shaders/common.wgsl` (Params, kernel, EOS, kind
+//! predicates, cell coordinates) is prepended to every pass file, together with the
+//! workgroup size the Rust side dispatches with, so there is one copy of each definition.
+
+/// The shared module.
+pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+/// Pass 1 of the grid: cell of every particle, particles per cell (atomic<u32>).
+pub const HASH_COUNT: &str = include_str!("../../shaders/hash_count.wgsl");
+/// Pass 2 of the grid: multi-level exclusive scan of the counts.
+pub const SCAN: &str = include_str!("../../shaders/scan.wgsl");
+/// Pass 3 of the grid: particle indices in cell order, ascending inside a cell.
+pub const SCATTER: &str = include_str!("../../shaders/scatter.wgsl");
+/// Density rate, velocity gradient and pore pressure (cpu::density).
+pub const DENSITY: &str = include_str!("../../shaders/density.wgsl");
+
+/// Default workgroup size of the particle passes.
+pub const WG_PARTICLES: u32 = 128;
+/// Default workgroup size (= block length) of the scan.
+pub const WG_SCAN: u32 = 256;
+
+/// The source a pipeline compiles: `const WG_SIZE`, common.wgsl, then the pass.
+pub fn compose(pass: &str, wg_size: u32) -> String {
+    format!(
+        "const WG_SIZE: u32 = {wg_size}u;\n\n// ---- common.wgsl ----\n{COMMON}\n// ---- pass ----\n{pass}"
+    )
+}
+
+/// Every pass as composed with its default workgroup size, with its file name: what
+/// tests/gpu_layout.rs parses and validates with naga.
+pub fn all_composed() -> Vec<(&'static str, String)> {
+    vec![
+        ("hash_count.wgsl", compose(HASH_COUNT, WG_PARTICLES)),
+        ("scan.wgsl", compose(SCAN, WG_SCAN)),
+        ("scatter.wgsl", compose(SCATTER, WG_PARTICLES)),
+        ("density.wgsl", compose(DENSITY, WG_PARTICLES)),
+    ]
+}

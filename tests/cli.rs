@@ -1,0 +1,777 @@
+//! The command line's output contract (summary.json, series.csv) and exit codes (0 ok, 1 failed
+//! run, 2 bad input), exercised through the built binary on small, short runs.
+//!
+//! Every run here is a few tens to a few hundred steps of a small case, so the whole file takes
+//! a few seconds in release. Runs start in the crate root so `cases/...` paths resolve as a
+//! user would type them.
+
+use seepsph::physics::KIND_WATER;
+use seepsph::{case, cpu, sim};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The documented columns of series.csv (`seepsph::output::SERIES_COLUMNS`), written out so
+/// that a change to the constant is caught here too.
+const HEADER: &str = "t,dt,step,ke_water,ke_soil,vmax_water,vmax_soil,mass_water,mass_soil,\
+                      n_water,n_soil,level_up,level_down,head_difference,uplift";
+
+// ---------------------------------------------------------------------------------------------
+// Running the binary.
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_seepsph"));
+    c.env_remove("RUST_LOG")
+        .env_remove("RAYON_NUM_THREADS")
+        .env("RUST_BACKTRACE", "0")
+        .current_dir(root());
+    c
+}
+
+fn seepsph(args: &[&str]) -> Output {
+    bin().args(args).output().expect("spawn seepsph")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[track_caller]
+fn assert_code(out: &Output, code: i32, what: &str) {
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "{what}: exit code\nstdout:\n{}\nstderr:\n{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    assert!(
+        !text(&out.stderr).contains("panicked"),
+        "{what}: must not panic:\n{}",
+        text(&out.stderr)
+    );
+}
+
+/// `seepsph run CASE --out DIR EXTRA...`; returns the process output.
+fn run(case: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run".to_string(),
+        case.display().to_string(),
+        "--out".to_string(),
+        out.display().to_string(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    seepsph(&a)
+}
+
+/// A run that must succeed; returns (summary.json, series.csv text).
+#[track_caller]
+fn run_ok(case: &str, out: &Path, extra: &[&str]) -> (Value, String) {
+    let o = run(Path::new(case), out, extra);
+    assert_code(&o, 0, &format!("run {case} {extra:?}"));
+    (summary(out), series_text(out))
+}
+
+#[track_caller]
+fn summary(dir: &Path) -> Value {
+    let p = dir.join("summary.json");
+    let s = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&s).unwrap_or_else(|e| panic!("{}: not JSON: {e}\n{s}", p.display()))
+}
+
+#[track_caller]
+fn series_text(dir: &Path) -> String {
+    let p = dir.join("series.csv");
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// A shipped case with `edit` applied to its text, written into `dir`.
+fn edited_case(dir: &Path, name: &str, edit: impl FnOnce(String) -> String) -> PathBuf {
+    let src = std::fs::read_to_string(root().join("cases").join(name)).unwrap();
+    let new = edit(src.clone());
+    assert_ne!(new, src, "the edit of {name} changed nothing");
+    let p = dir.join(name);
+    std::fs::write(&p, new).unwrap();
+    p
+}
+
+/// dam_break with a row of series.csv every 1e-4 s (about every two steps), so that a short
+/// run has many rows to compare. The shipped 0.01 s interval gives a 50-step run one row.
+fn dense_dam_break(dir: &Path) -> PathBuf {
+    edited_case(dir, "dam_break.toml", |s| {
+        s.replace("output_interval = 0.01", "output_interval = 1.0e-4")
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// series.csv
+
+struct Series {
+    header: String,
+    rows: Vec<Vec<String>>,
+}
+
+impl Series {
+    fn col(&self, name: &str) -> usize {
+        self.header
+            .split(',')
+            .position(|c| c == name)
+            .unwrap_or_else(|| panic!("no column {name} in {}", self.header))
+    }
+    fn raw(&self, row: usize, name: &str) -> &str {
+        &self.rows[row][self.col(name)]
+    }
+    fn num(&self, row: usize, name: &str) -> f64 {
+        let s = self.raw(row, name);
+        s.parse()
+            .unwrap_or_else(|e| panic!("row {row} {name} = {s:?}: not a number: {e}"))
+    }
+    fn last(&self) -> usize {
+        self.rows.len() - 1
+    }
+}
+
+/// Parse series.csv and check what holds for every run: the exact header, rows of the same
+/// width, numbers in every field, t starting at 0 and non-decreasing, step non-decreasing,
+/// constant water and soil mass and counts (particles are never created or destroyed).
+#[track_caller]
+fn parse_series(csv: &str) -> Series {
+    assert!(csv.ends_with('\n'), "series.csv must end with a newline");
+    let mut lines = csv.lines();
+    let header = lines.next().expect("series.csv has a header").to_string();
+    assert_eq!(header, HEADER, "series.csv header");
+    assert_eq!(
+        header,
+        seepsph::output::SERIES_COLUMNS.join(","),
+        "header = SERIES_COLUMNS"
+    );
+    let width = header.split(',').count();
+    let rows: Vec<Vec<String>> = lines
+        .enumerate()
+        .map(|(i, l)| {
+            let r: Vec<String> = l.split(',').map(str::to_string).collect();
+            assert_eq!(r.len(), width, "row {i} has {} fields: {l:?}", r.len());
+            r
+        })
+        .collect();
+    assert!(!rows.is_empty(), "series.csv has no rows:\n{csv}");
+    let s = Series { header, rows };
+    for i in 0..s.rows.len() {
+        for name in HEADER.split(',') {
+            let v = s.raw(i, name);
+            if name == "step" || name == "n_water" || name == "n_soil" {
+                v.parse::<u64>()
+                    .unwrap_or_else(|e| panic!("row {i} {name} = {v:?}: not an integer: {e}"));
+            } else {
+                // `nan` is the documented spelling of an undefined quantity.
+                let x: f64 = v
+                    .parse()
+                    .unwrap_or_else(|e| panic!("row {i} {name} = {v:?}: not a number: {e}"));
+                assert!(
+                    x.is_finite() || v == "nan",
+                    "row {i} {name} = {v:?}: only finite numbers or `nan`"
+                );
+            }
+        }
+    }
+    assert_eq!(s.num(0, "t"), 0.0, "first row is t = 0");
+    assert_eq!(s.raw(0, "step"), "0", "first row is step 0");
+    for i in 1..s.rows.len() {
+        assert!(
+            s.num(i, "t") >= s.num(i - 1, "t"),
+            "t decreases at row {i}: {} -> {}",
+            s.num(i - 1, "t"),
+            s.num(i, "t")
+        );
+        assert!(
+            s.num(i, "step") >= s.num(i - 1, "step"),
+            "step decreases at row {i}"
+        );
+        for c in ["mass_water", "mass_soil", "n_water", "n_soil"] {
+            assert_eq!(s.raw(i, c), s.raw(0, c), "{c} changes at row {i}");
+        }
+    }
+    s
+}
+
+// ---------------------------------------------------------------------------------------------
+// summary.json
+
+#[track_caller]
+fn get<'a>(v: &'a Value, key: &str) -> &'a Value {
+    v.get(key)
+        .unwrap_or_else(|| panic!("summary.json lacks `{key}`:\n{v:#}"))
+}
+
+#[track_caller]
+fn f(v: &Value, key: &str) -> f64 {
+    let x = get(v, key);
+    x.as_f64()
+        .unwrap_or_else(|| panic!("`{key}` = {x} is not a number"))
+}
+
+#[track_caller]
+fn u(v: &Value, key: &str) -> u64 {
+    let x = get(v, key);
+    x.as_u64()
+        .unwrap_or_else(|| panic!("`{key}` = {x} is not a non-negative integer"))
+}
+
+#[track_caller]
+fn s<'a>(v: &'a Value, key: &str) -> &'a str {
+    let x = get(v, key);
+    x.as_str()
+        .unwrap_or_else(|| panic!("`{key}` = {x} is not a string"))
+}
+
+/// Every documented field of summary.json with its type; returns nothing, panics on the first
+/// missing or mistyped field. Values specific to a run are checked by the callers.
+#[track_caller]
+fn check_summary_shape(v: &Value) {
+    assert!(v.is_object(), "summary.json is an object");
+    s(v, "case");
+    s(v, "case_file");
+    s(v, "backend");
+    let a = get(v, "adapter");
+    s(a, "name");
+    s(a, "backend");
+    assert!(u(v, "threads") >= 1, "threads >= 1");
+    let p = get(v, "particles");
+    let kinds = ["water", "soil", "wall", "pile", "grid"];
+    let sum: u64 = kinds.iter().map(|k| u(p, k)).sum();
+    assert_eq!(u(p, "total"), sum, "particles.total = sum of kinds: {p}");
+    assert!(f(v, "dx") > 0.0);
+    assert!(f(v, "h") > 0.0);
+    u(v, "steps");
+    let t_end = f(v, "t_end");
+    assert!(t_end.is_finite() && t_end >= 0.0, "t_end = {t_end}");
+    assert!(f(v, "wall_s") >= 0.0);
+    assert!(f(v, "particle_steps_per_s") >= 0.0);
+    let (lo, hi) = (f(v, "dt_min"), f(v, "dt_max"));
+    assert!(lo >= 0.0 && lo <= hi, "dt_min {lo} <= dt_max {hi}");
+    s(v, "status");
+    let d = get(v, "derived");
+    assert!(d.is_object(), "derived is an object: {d}");
+    for k in ["h", "support", "c_water", "tait_b", "dt_cfl", "dt_initial"] {
+        f(d, k);
+    }
+    for k in ["bulk_modulus_rule", "coupling"] {
+        s(d, k);
+    }
+    // Infinite limits (no drag, no viscosity) serialise as null; present either way.
+    for k in ["dt_viscous", "dt_drag"] {
+        let x = get(d, k);
+        assert!(x.is_number() || x.is_null(), "derived.{k} = {x}");
+    }
+    assert!(v.get("failure").is_some(), "summary.json lacks `failure`");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 1. A plain run: exit 0, both files, every field.
+
+#[test]
+fn run_writes_summary_and_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = run(
+        Path::new("cases/dam_break.toml"),
+        &out,
+        &["--backend", "cpu", "--steps", "30"],
+    );
+    assert_code(&o, 0, "dam_break --steps 30");
+    assert!(out.join("summary.json").is_file());
+    assert!(out.join("series.csv").is_file());
+    let stdout = text(&o.stdout);
+    assert!(
+        stdout.contains("dam_break: 30 steps"),
+        "stdout reports the run: {stdout}"
+    );
+
+    let v = summary(&out);
+    check_summary_shape(&v);
+    assert_eq!(s(&v, "case"), "dam_break");
+    assert_eq!(s(&v, "case_file"), "cases/dam_break.toml");
+    assert_eq!(s(&v, "backend"), "cpu");
+    assert_eq!(s(get(&v, "adapter"), "backend"), "cpu");
+    let threads = u(&v, "threads");
+    assert!(
+        s(get(&v, "adapter"), "name").contains(&format!("{threads} threads")),
+        "adapter name names the thread count: {}",
+        get(&v, "adapter")
+    );
+    let p = get(&v, "particles");
+    assert!(u(p, "water") > 0 && u(p, "wall") > 0);
+    assert_eq!(u(p, "soil") + u(p, "pile") + u(p, "grid"), 0, "water only");
+    assert_eq!(f(&v, "dx"), 0.005);
+    assert_eq!(f(&v, "h"), 0.0075);
+    assert_eq!(u(&v, "steps"), 30);
+    let t_end = f(&v, "t_end");
+    assert!(t_end > 0.0 && t_end < 0.4, "t_end = {t_end}");
+    assert!(f(&v, "wall_s") > 0.0);
+    assert!(f(&v, "particle_steps_per_s") > 0.0);
+    let (lo, hi) = (f(&v, "dt_min"), f(&v, "dt_max"));
+    assert!(lo > 0.0 && lo <= hi, "dt_min {lo}, dt_max {hi}");
+    // 30 steps of dt_min..dt_max make t_end.
+    assert!(
+        30.0 * lo <= t_end * (1.0 + 1e-9) && t_end <= 30.0 * hi * (1.0 + 1e-9),
+        "t_end {t_end} vs 30 x [{lo}, {hi}]"
+    );
+    assert_eq!(s(&v, "status"), "ok");
+    let d = get(&v, "derived");
+    assert!(f(d, "c_water") > 0.0);
+    assert_eq!(f(d, "h"), 0.0075);
+    assert!(get(&v, "failure").is_null(), "failure is null on success");
+
+    let ser = parse_series(&series_text(&out));
+    // The shipped interval is 0.01 s and 30 steps reach about 0.002 s: the t = 0 row and
+    // the final state.
+    assert!(ser.num(ser.last(), "t") <= t_end);
+    assert_eq!(ser.raw(0, "n_water"), u(p, "water").to_string());
+    assert_eq!(ser.raw(0, "n_soil"), "0");
+    // Particle mass rho0 dx^2 is held in f32.
+    let m = ser.num(0, "n_water") * 1000.0 * 0.005 * 0.005;
+    assert!(
+        (ser.num(0, "mass_water") - m).abs() <= 1e-6 * m,
+        "mass_water {} vs n_water rho0 dx^2 = {m}",
+        ser.num(0, "mass_water")
+    );
+}
+
+/// The same checks on a run with many rows (dense output), so that "every row" means
+/// something: t and step advance, masses stay constant, the water moves.
+#[test]
+fn series_rows_of_a_longer_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dense_dam_break(dir.path());
+    let out = dir.path().join("out");
+    let (v, csv) = run_ok(case.to_str().unwrap(), &out, &["--steps", "60"]);
+    check_summary_shape(&v);
+    let ser = parse_series(&csv);
+    assert!(ser.rows.len() >= 20, "{} rows", ser.rows.len());
+    let last = ser.last();
+    assert!(ser.num(last, "t") > 0.0);
+    assert!(ser.num(last, "t") <= f(&v, "t_end") * (1.0 + 1e-9));
+    assert!(ser.num(last, "step") <= u(&v, "steps") as f64);
+    assert!(ser.num(last, "ke_water") > 0.0, "the column collapses");
+    assert!(ser.num(last, "vmax_water") > 0.0);
+    for i in 1..ser.rows.len() {
+        assert!(
+            ser.num(i, "dt") > 0.0,
+            "row {i}: dt of the step that ended there"
+        );
+        assert!(ser.num(i, "t") > ser.num(i - 1, "t"), "row {i}: t advances");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. --t-end: the run lands on it.
+
+#[test]
+fn t_end_override_lands_on_t_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (v, csv) = run_ok("cases/hydrostatic.toml", &out, &["--t-end", "0.02"]);
+    check_summary_shape(&v);
+    assert_eq!(s(&v, "status"), "ok");
+    let ser = parse_series(&csv);
+    let t_last = ser.num(ser.last(), "t");
+    assert!(
+        (t_last - 0.02).abs() <= 1e-9 * 0.02,
+        "last row t = {t_last}, want 0.02"
+    );
+    let t_end = f(&v, "t_end");
+    assert!(
+        (t_end - 0.02).abs() <= 1e-9 * 0.02,
+        "summary t_end = {t_end}, want 0.02"
+    );
+    // 0.02 is one output interval: rows at 0 and 0.02 only.
+    assert_eq!(ser.rows.len(), 2, "{csv}");
+}
+
+/// BUG (src/sim.rs `run` with src/cpu/mod.rs `step`): the step that should land on t_end
+/// falls short of it by the f32 rounding of the capped dt (`.min(dt_cap as f32)`, a few
+/// 1e-12 s), which is more than the loop's `eps = 1e-12`, so the loop takes one more "sliver"
+/// step of ~3e-12 s. Seen on `run cases/hydrostatic.toml --t-end 0.02`: the last row is
+/// step 162, summary.json says 163 steps and dt_min = 3.2e-12. The same happens at every
+/// output time when `1e-9 * output_interval` is below the rounding (e.g. output_interval =
+/// 1e-4: dt_min = 1.4e-12).
+#[test]
+fn landing_on_t_end_takes_no_sliver_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (v, csv) = run_ok("cases/hydrostatic.toml", &out, &["--t-end", "0.02"]);
+    let ser = parse_series(&csv);
+    let last_step = ser.num(ser.last(), "step") as u64;
+    assert_eq!(
+        u(&v, "steps"),
+        last_step,
+        "summary steps vs the step of the row at t_end"
+    );
+    let (lo, hi) = (f(&v, "dt_min"), f(&v, "dt_max"));
+    assert!(lo > 1e-3 * hi, "dt_min {lo} is a sliver of dt_max {hi}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Probes: finite in kodaka2001 (a pile gives default probes), nan without them.
+
+#[test]
+fn probes_are_finite_with_a_pile_and_nan_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("kodaka");
+    let (v, csv) = run_ok("cases/kodaka2001.toml", &out, &["--steps", "20"]);
+    check_summary_shape(&v);
+    assert_eq!(u(&v, "steps"), 20);
+    let p = get(&v, "particles");
+    assert!(u(p, "water") > 0 && u(p, "soil") > 0 && u(p, "pile") > 0);
+    let ser = parse_series(&csv);
+    for i in 0..ser.rows.len() {
+        for c in ["level_up", "level_down", "head_difference", "uplift"] {
+            let raw = ser.raw(i, c);
+            assert_ne!(raw, "nan", "kodaka2001 row {i}: {c} is nan");
+            assert!(ser.num(i, c).is_finite(), "row {i}: {c} = {raw}");
+        }
+    }
+    // 0.40 m upstream, 0.20 m downstream at t = 0.
+    assert!((ser.num(0, "level_up") - 0.40).abs() < 0.02);
+    assert!((ser.num(0, "level_down") - 0.20).abs() < 0.02);
+    let hd = ser.num(0, "head_difference");
+    assert!((hd - 0.2).abs() < 0.02, "head difference at t = 0: {hd}");
+    assert_eq!(ser.num(0, "uplift"), 0.0, "no uplift at t = 0");
+    let hd_check = ser.num(0, "level_up") - ser.num(0, "level_down");
+    assert!((hd - hd_check).abs() < 1e-8, "head_difference = up - down");
+
+    let out = dir.path().join("dam");
+    let (_, csv) = run_ok("cases/dam_break.toml", &out, &["--steps", "20"]);
+    let ser = parse_series(&csv);
+    for i in 0..ser.rows.len() {
+        for c in ["level_up", "level_down", "head_difference", "uplift"] {
+            assert_eq!(
+                ser.raw(i, c),
+                "nan",
+                "dam_break row {i}: {c} without probes"
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. --dx changes the particle counts, in `check` and in `run` alike.
+
+/// The counts from `check`'s "particles" line: [water, soil, wall, pile, grid, total].
+#[track_caller]
+fn check_counts(stdout: &str) -> [u64; 6] {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("particles"))
+        .unwrap_or_else(|| panic!("no particles line in:\n{stdout}"));
+    let mut c = [0u64; 6];
+    for (i, k) in ["water ", "soil ", "wall ", "pile ", "grid ", "total "]
+        .iter()
+        .enumerate()
+    {
+        let at = line
+            .find(k)
+            .unwrap_or_else(|| panic!("no `{k}` in {line:?}"))
+            + k.len();
+        let digits: String = line[at..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect();
+        c[i] = digits
+            .parse()
+            .unwrap_or_else(|e| panic!("{k} in {line:?}: {e}"));
+    }
+    assert_eq!(c[..5].iter().sum::<u64>(), c[5], "total in {line:?}");
+    c
+}
+
+#[test]
+fn dx_override_changes_particle_counts() {
+    let fine = seepsph(&["check", "cases/dam_break.toml"]);
+    assert_code(&fine, 0, "check dam_break");
+    let coarse = seepsph(&["check", "cases/dam_break.toml", "--dx", "0.01"]);
+    assert_code(&coarse, 0, "check dam_break --dx 0.01");
+    let (fine, coarse) = (
+        check_counts(&text(&fine.stdout)),
+        check_counts(&text(&coarse.stdout)),
+    );
+    // Half the spacing: about four times the water (0.146 x 0.292 m at dx 0.005: 29 x 58).
+    assert_eq!(fine[0], 29 * 58);
+    assert!(coarse[0] < fine[0], "coarse {coarse:?} vs fine {fine:?}");
+    assert!(
+        (3.5..4.5).contains(&(fine[0] as f64 / coarse[0] as f64)),
+        "water ratio {fine:?} / {coarse:?}"
+    );
+    assert!(coarse[2] < fine[2], "fewer wall particles too");
+
+    // `run --dx` builds the same particles that `check --dx` reports.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (v, _) = run_ok(
+        "cases/dam_break.toml",
+        &out,
+        &["--dx", "0.01", "--steps", "5"],
+    );
+    assert_eq!(f(&v, "dx"), 0.01);
+    assert_eq!(f(&v, "h"), 0.015);
+    let p = get(&v, "particles");
+    let got = [
+        u(p, "water"),
+        u(p, "soil"),
+        u(p, "wall"),
+        u(p, "pile"),
+        u(p, "grid"),
+        u(p, "total"),
+    ];
+    assert_eq!(got, coarse, "run --dx 0.01 counts vs check --dx 0.01");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. `check` prints the derived constants.
+
+#[test]
+fn check_prints_derived_constants() {
+    for case in [
+        "cases/dam_break.toml",
+        "cases/hydrostatic.toml",
+        "cases/kodaka2001.toml",
+    ] {
+        let o = seepsph(&["check", case]);
+        assert_code(&o, 0, &format!("check {case}"));
+        let out = text(&o.stdout);
+        for needle in ["c0 = ", "dt0 = ", "particles", "h = ", "t_end = "] {
+            assert!(
+                out.contains(needle),
+                "check {case}: no {needle:?} in:\n{out}"
+            );
+        }
+        check_counts(&out);
+    }
+    let o = seepsph(&["check", "cases/kodaka2001.toml"]);
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("critical gradient i_c = 0.8900"),
+        "kodaka2001 i_c:\n{out}"
+    );
+    assert!(out.contains("c_soil = "), "soil constants:\n{out}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. A run that fails: exit 1, the error in stderr and in summary.json, series.csv kept.
+
+/// Water with a sound speed of 1 cm/s barely resists compression: the column sinks through
+/// the floor's dynamic boundary particles and leaves the tank in about 30 steps. Every value
+/// is a valid case input.
+const LEAKY: &str = r#"
+name = "leaky"
+description = "water too soft to be held by the walls: sinks through the floor"
+[tank]
+width = 0.2
+height = 0.2
+[resolution]
+dx = 0.01
+[water]
+sound_speed = 0.01
+regions = [ { x = [0.0, 0.1], y = [0.0, 0.1] } ]
+[run]
+t_end = 10.0
+"#;
+
+#[test]
+fn failed_run_exits_1_and_reports_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("leaky.toml");
+    std::fs::write(&case, LEAKY).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&case, &out, &["--steps", "500"]);
+    assert_code(&o, 1, "leaky run");
+    let stderr = text(&o.stderr);
+    assert!(stderr.contains("error: run failed: "), "stderr: {stderr}");
+    for needle in ["step ", "t = ", "water particle "] {
+        assert!(stderr.contains(needle), "stderr lacks {needle:?}: {stderr}");
+    }
+    assert!(
+        stderr.contains("left the tank") || stderr.contains("non-finite"),
+        "stderr names the problem: {stderr}"
+    );
+
+    let v = summary(&out);
+    check_summary_shape(&v);
+    let status = s(&v, "status");
+    assert_ne!(status, "ok");
+    assert!(
+        stderr.contains(status),
+        "summary status {status:?} is the error of stderr {stderr:?}"
+    );
+    let steps = u(&v, "steps");
+    assert!(steps > 0 && steps < 500, "failed after {steps} steps");
+    assert!(
+        status.starts_with(&format!("step {steps}, t = ")),
+        "status names the step it failed at ({steps}): {status}"
+    );
+    // The time in the message is the summary's t_end, to the 6 decimals printed.
+    let t_end = f(&v, "t_end");
+    assert!(
+        status.contains(&format!("t = {t_end:.6} s")),
+        "status {status:?} vs t_end {t_end}"
+    );
+
+    // series.csv is kept, and its last row is the state that failed.
+    let ser = parse_series(&series_text(&out));
+    let last = ser.last();
+    assert!(ser.rows.len() >= 2);
+    assert_eq!(
+        ser.num(last, "step") as u64,
+        steps,
+        "last row is the failed step"
+    );
+    assert!((ser.num(last, "t") - t_end).abs() <= 1e-9 * t_end);
+}
+
+/// The checks behind a failed run, on a state with one bad particle: the error names the
+/// step, the time, the kind, the particle and the problem.
+#[test]
+fn check_state_names_step_time_kind_and_particle() {
+    let c = case::parse(LEAKY, "LEAKY").unwrap();
+    case::validate(&c).unwrap();
+    let setup = sim::setup(&c);
+    let p = setup.params;
+    cpu::check_state(&setup.state, &p, 0, 0.0).expect("the initial state is fine");
+    let i = setup
+        .state
+        .kind
+        .iter()
+        .rposition(|&k| k == KIND_WATER)
+        .unwrap();
+
+    let mut st = setup.state.clone();
+    st.vel[i].y = f32::NAN;
+    let e = cpu::check_state(&st, &p, 7, 0.0125)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("step 7, t = 0.012500 s: "),
+        "names step and time: {e}"
+    );
+    assert!(
+        e.contains(&format!("water particle {i} has a non-finite velocity")),
+        "names kind, particle and field: {e}"
+    );
+
+    let mut st = setup.state.clone();
+    st.pos[i].y = -1.0;
+    let e = cpu::check_state(&st, &p, 12, 0.5).unwrap_err().to_string();
+    assert!(e.starts_with("step 12, t = 0.500000 s: "), "{e}");
+    assert!(
+        e.contains(&format!("water particle {i} left the tank at (")),
+        "{e}"
+    );
+}
+
+/// PROBABLE BUG (src/cpu/mod.rs `check_state`): the particle named in a StepError is its
+/// current array index `i`, but the solver reorders particles every REORDER_EVERY steps
+/// (starting at step 0), so the index is not the particle's stable number `State::id`, and
+/// a user cannot match "water particle 57" to anything in the case. Here the particle with
+/// id k sits at index n-1-k.
+#[test]
+fn check_state_names_the_stable_particle_id() {
+    let c = case::parse(LEAKY, "LEAKY").unwrap();
+    let setup = sim::setup(&c);
+    let mut st = setup.state.clone();
+    let n = st.len();
+    let reversed: Vec<u32> = (0..n as u32).rev().collect();
+    st.permute(&reversed);
+    let i = st.kind.iter().position(|&k| k == KIND_WATER).unwrap();
+    let id = st.id[i];
+    assert_ne!(id as usize, i);
+    st.pos[i].x = f32::NAN;
+    let e = cpu::check_state(&st, &setup.params, 3, 0.1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("water particle {id} ")),
+        "want the stable id {id} (index {i}): {e}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// 7. Determinism: same inputs, same bytes, whatever the thread count.
+
+#[test]
+fn runs_are_deterministic_across_repeats_and_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dense_dam_break(dir.path());
+    let case = case.to_str().unwrap();
+    let go = |name: &str, extra: &[&str]| {
+        let mut args = vec!["--steps", "50"];
+        args.extend_from_slice(extra);
+        run_ok(case, &dir.path().join(name), &args)
+    };
+    let (a, csv_a) = go("a", &[]);
+    let (b, csv_b) = go("b", &[]);
+    let (one, csv_one) = go("one", &["--threads", "1"]);
+    let (two, csv_two) = go("two", &["--threads", "2"]);
+    assert_eq!(u(&one, "threads"), 1);
+    assert_eq!(u(&two, "threads"), 2);
+    assert!(
+        parse_series(&csv_a).rows.len() >= 15,
+        "dense output gives many rows to compare"
+    );
+    assert!(
+        csv_a == csv_b,
+        "two default runs differ:\n{csv_a}\n---\n{csv_b}"
+    );
+    assert!(
+        csv_one == csv_two,
+        "--threads 1 and --threads 2 differ:\n{csv_one}\n---\n{csv_two}"
+    );
+    assert!(csv_a == csv_one, "default and --threads 1 differ");
+    // The end state's time and the dt range are bitwise equal too.
+    for k in ["steps", "t_end", "dt_min", "dt_max"] {
+        for (name, v) in [("b", &b), ("one", &one), ("two", &two)] {
+            assert_eq!(get(&a, k), get(v, k), "summary {k}: a vs {name}");
+        }
+    }
+
+    // The shipped case as such (its 0.01 s interval gives the t = 0 row only at 50 steps).
+    let (_, x) = run_ok(
+        "cases/dam_break.toml",
+        &dir.path().join("x"),
+        &["--steps", "50"],
+    );
+    let (_, y) = run_ok(
+        "cases/dam_break.toml",
+        &dir.path().join("y"),
+        &["--steps", "50", "--threads", "1"],
+    );
+    assert!(x == y, "shipped dam_break: default vs --threads 1");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 8. Bad command-line values: exit 2 with a message, nothing written.
+
+#[test]
+fn zero_steps_or_threads_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    for (flag, args) in [
+        ("--steps", ["--steps", "0"]),
+        ("--threads", ["--threads", "0"]),
+    ] {
+        let out = dir.path().join(flag.trim_start_matches('-'));
+        let o = run(Path::new("cases/dam_break.toml"), &out, &args);
+        assert_code(&o, 2, &format!("{flag} 0"));
+        let stderr = text(&o.stderr);
+        assert!(
+            stderr.starts_with("error: ")
+                && stderr.contains(&format!("`{flag}` = 0"))
+                && stderr.contains("at least 1"),
+            "{flag} 0: message {stderr:?}"
+        );
+        assert!(!out.exists(), "{flag} 0 must write nothing");
+    }
+}
