@@ -125,7 +125,8 @@ fn mohr_coulomb_return(s: vec4<f32>, pressure: f32, p: Params) -> vec4<f32> {
 // rounded (round to nearest, ties to even), then floored. WGSL allows f32 division to be
 // off by 2.5 ulp, which would move particles that sit on a cell edge into the neighbouring
 // cell; this does the division exactly on the integer significands, so the cell index equals
-// the CPU's bit for bit on every adapter. b must be positive and normal (the cell size).
+// the CPU's bit for bit on every adapter. b must be positive, normal and >= 2^-100 (the
+// cell size).
 // NaN gives 0 and +inf gives i32 max, like Rust's saturating cast; the result saturates.
 fn div_floor_rn(a: f32, b: f32) -> i32 {
     let ab = bitcast<u32>(a);
@@ -135,9 +136,18 @@ fn div_floor_rn(a: f32, b: f32) -> i32 {
     }
     let negative = (ab >> 31u) != 0u;
     let ea = i32(mag >> 23u);
+    let bb = bitcast<u32>(b);
+    let eb = i32((bb >> 23u) & 0xffu);
+    let mb = (bb & 0x7fffffu) | 0x800000u;
     if ea == 0 {
-        // Zero or subnormal: |a / b| < 1 for any normal cell size b >= 2^-100.
-        if negative && mag != 0u {
+        // Zero or subnormal a = m 2^-149: |a / b| < 1 for b >= 1. A negative quotient floors
+        // to -1 unless it rounds to -0, i.e. unless |a| / b <= 2^-150 (the tie goes to 0):
+        // m 2^(151 - eb) > mb, with b = mb 2^(eb - 150).
+        if !negative || mag == 0u {
+            return 0;
+        }
+        let s = 151 - eb;
+        if s >= 24 || (s > 0 && mag > (mb >> u32(s))) {
             return -1;
         }
         return 0;
@@ -148,9 +158,6 @@ fn div_floor_rn(a: f32, b: f32) -> i32 {
         }
         return 2147483647;
     }
-    let bb = bitcast<u32>(b);
-    let eb = i32((bb >> 23u) & 0xffu);
-    let mb = (bb & 0x7fffffu) | 0x800000u;
     var ma = (mag & 0x7fffffu) | 0x800000u;
     // |a| / b = (ma / mb) 2^e; bring ma / mb into [1, 2).
     var e = ea - eb;

@@ -202,6 +202,14 @@ pub fn run(
     let probes = Probes::new(case, params);
     let particles = counts(solver.state());
     let n_total = particles.total as f64;
+    log::info!(
+        "{}: {} particles on {} ({}), dt0 = {:.3e} s",
+        case.name,
+        particles.total,
+        solver.backend(),
+        solver.adapter().name,
+        derived.dt_initial
+    );
     let interval = case.run.output_interval;
     series.write(&probes.row(solver.state(), 0.0, 0.0, 0))?;
     let mut next_out = interval;

@@ -166,7 +166,9 @@ pub fn enumerate(backends: wgpu::Backends) -> (wgpu::Instance, Vec<wgpu::Adapter
 }
 
 /// The adapters `seepsph adapters` prints, and the index of the one that would be picked.
-pub fn list_adapters(opts: &ContextOptions) -> Result<(Vec<AdapterSummary>, Option<usize>), GpuError> {
+pub fn list_adapters(
+    opts: &ContextOptions,
+) -> Result<(Vec<AdapterSummary>, Option<usize>), GpuError> {
     let backends = parse_backends(opts.backend.as_deref())?;
     let (_instance, adapters) = enumerate(backends);
     let list: Vec<AdapterSummary> = adapters
@@ -213,7 +215,10 @@ pub fn pick(list: &[AdapterSummary], selector: Option<&str>) -> Result<usize, Gp
             available: if list.is_empty() {
                 "none".into()
             } else {
-                list.iter().map(|a| a.to_string()).collect::<Vec<_>>().join("; ")
+                list.iter()
+                    .map(|a| a.to_string())
+                    .collect::<Vec<_>>()
+                    .join("; ")
             },
         });
     }
@@ -233,9 +238,11 @@ pub fn required_limits(
 ) -> Result<wgpu::Limits, GpuError> {
     let mut l = wgpu::Limits::downlevel_defaults();
     let binding = req.max_binding_bytes();
-    let max_binding = (have.max_storage_buffer_binding_size as u64).min(have.max_buffer_size);
+    let max_binding = have
+        .max_storage_buffer_binding_size
+        .min(have.max_buffer_size);
     if binding > max_binding {
-        let limit = if (have.max_storage_buffer_binding_size as u64) <= have.max_buffer_size {
+        let limit = if have.max_storage_buffer_binding_size <= have.max_buffer_size {
             "max_storage_buffer_binding_size"
         } else {
             "max_buffer_size"
@@ -256,8 +263,7 @@ pub fn required_limits(
             need: STORAGE_BUFFERS_NEEDED as u64,
         });
     }
-    if have.max_compute_workgroup_size_x < 256 || have.max_compute_invocations_per_workgroup < 256
-    {
+    if have.max_compute_workgroup_size_x < 256 || have.max_compute_invocations_per_workgroup < 256 {
         return Err(GpuError::Limit {
             adapter: adapter.to_string(),
             limit: "max_compute_invocations_per_workgroup",
@@ -265,13 +271,15 @@ pub fn required_limits(
             need: 256,
         });
     }
-    l.max_storage_buffer_binding_size = (binding.max(l.max_storage_buffer_binding_size as u64))
-        .min(have.max_storage_buffer_binding_size as u64) as _;
+    l.max_storage_buffer_binding_size = binding
+        .max(l.max_storage_buffer_binding_size)
+        .min(have.max_storage_buffer_binding_size);
     l.max_buffer_size = binding.max(l.max_buffer_size).min(have.max_buffer_size);
     l.max_storage_buffers_per_shader_stage = have.max_storage_buffers_per_shader_stage.min(16);
     // Everything else: no more than the adapter has (downlevel defaults are the floor wgpu
     // needs; an adapter below them is refused by request_device with its own message).
-    Ok(l.using_resolution(have.clone()).using_alignment(have.clone()))
+    Ok(l.using_resolution(have.clone())
+        .using_alignment(have.clone()))
 }
 
 impl GpuContext {
@@ -300,9 +308,11 @@ impl GpuContext {
             ..Default::default()
         };
         let (device, queue) =
-            pollster::block_on(adapter.request_device(&desc)).map_err(|source| GpuError::Device {
-                adapter: summary.to_string(),
-                source,
+            pollster::block_on(adapter.request_device(&desc)).map_err(|source| {
+                GpuError::Device {
+                    adapter: summary.to_string(),
+                    source,
+                }
             })?;
         log::info!("GPU adapter {summary}");
         Ok(GpuContext {
@@ -317,7 +327,10 @@ impl GpuContext {
 
     /// Particles the device can hold (widest per-particle buffer within the binding limit).
     pub fn max_particles(&self) -> usize {
-        let b = (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size);
+        let b = self
+            .limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size);
         (b / BYTES_PER_PARTICLE_MAX) as usize
     }
 }

@@ -1,0 +1,77 @@
+//! The particle state on the GPU, structure of arrays as `state::State`, and the rates the
+//! passes write (`cpu::Rates`).
+
+use super::util::{storage_buffer, storage_init, uniform_init, Readback};
+use crate::physics::Params;
+use crate::state::State;
+
+/// Particle fields the passes read (one buffer per field).
+pub struct GpuParticles {
+    pub n: u32,
+    /// Params uniform of the case.
+    pub params: wgpu::Buffer,
+    pub pos: wgpu::Buffer,
+    pub vel: wgpu::Buffer,
+    pub rho: wgpu::Buffer,
+    pub pressure: wgpu::Buffer,
+    /// Deviatoric stress (sxx, syy, sxy, szz) as vec4<f32>.
+    pub stress: wgpu::Buffer,
+    pub kind: wgpu::Buffer,
+}
+
+impl GpuParticles {
+    pub fn upload(device: &wgpu::Device, p: &Params, st: &State) -> GpuParticles {
+        assert_eq!(
+            p.n_particles as usize,
+            st.len(),
+            "Params::n_particles != state length"
+        );
+        GpuParticles {
+            n: st.len() as u32,
+            params: uniform_init(device, "params", p),
+            pos: storage_init(device, "pos", &st.pos),
+            vel: storage_init(device, "vel", &st.vel),
+            rho: storage_init(device, "rho", &st.rho),
+            pressure: storage_init(device, "pressure", &st.pressure),
+            stress: storage_init(device, "stress", &st.stress),
+            kind: storage_init(device, "kind", &st.kind),
+        }
+    }
+}
+
+/// Rates of every particle (`cpu::Rates`), written by the gathers.
+pub struct GpuRates {
+    pub n: u32,
+    pub drho: wgpu::Buffer,
+    /// [dvx/dx, dvx/dy, dvy/dx, dvy/dy] as vec4<f32>.
+    pub grad_v: wgpu::Buffer,
+    pub pore_p: wgpu::Buffer,
+}
+
+impl GpuRates {
+    pub fn new(device: &wgpu::Device, n: u32) -> GpuRates {
+        let n64 = n as u64;
+        GpuRates {
+            n,
+            drho: storage_buffer(device, "drho", n64 * 4),
+            grad_v: storage_buffer(device, "grad_v", n64 * 16),
+            pore_p: storage_buffer(device, "pore_p", n64 * 4),
+        }
+    }
+
+    /// (drho, grad_v, pore_p) read back.
+    #[allow(clippy::type_complexity)]
+    pub fn read_density(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        rb: &mut Readback,
+    ) -> (Vec<f32>, Vec<[f32; 4]>, Vec<f32>) {
+        let n = self.n as usize;
+        (
+            rb.read(device, queue, &self.drho, n),
+            rb.read(device, queue, &self.grad_v, n),
+            rb.read(device, queue, &self.pore_p, n),
+        )
+    }
+}

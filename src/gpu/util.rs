@@ -1,0 +1,204 @@
+//! Small helpers shared by the passes: bind-group layout entries, folded dispatches,
+//! buffers and read-back.
+
+use bytemuck::Pod;
+use wgpu::util::DeviceExt;
+
+/// The most workgroups one dispatch dimension is guaranteed to take.
+pub const MAX_GROUPS_PER_DIM: u32 = 65535;
+
+/// Workgroups (x, y) covering `groups` workgroups: x <= 65535, y as needed. Shaders take
+/// the linear index as `wid.x + wid.y * num_workgroups.x` and skip indices past their count.
+pub fn fold(groups: u32) -> (u32, u32) {
+    if groups <= MAX_GROUPS_PER_DIM {
+        (groups, 1)
+    } else {
+        let y = groups.div_ceil(MAX_GROUPS_PER_DIM);
+        (groups.div_ceil(y), y)
+    }
+}
+
+/// Dispatch enough workgroups of `wg` invocations for `items` items (none for 0 items).
+pub fn dispatch_items(pass: &mut wgpu::ComputePass<'_>, items: u32, wg: u32) {
+    let groups = items.div_ceil(wg);
+    if groups > 0 {
+        let (x, y) = fold(groups);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}
+
+pub fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+pub fn uniform_entry(binding: u32, size: u64) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(size),
+        },
+        count: None,
+    }
+}
+
+/// Bind group with buffers bound whole at bindings `(binding, buffer)`.
+pub fn bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    entries: &[(u32, &wgpu::Buffer)],
+) -> wgpu::BindGroup {
+    let e: Vec<wgpu::BindGroupEntry> = entries
+        .iter()
+        .map(|&(binding, b)| wgpu::BindGroupEntry {
+            binding,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &e,
+    })
+}
+
+/// Layout + pipeline of one entry point of a composed shader.
+pub fn compute_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    entries: &[wgpu::BindGroupLayoutEntry],
+) -> (wgpu::BindGroupLayout, wgpu::ComputePipeline) {
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(entry),
+        entries,
+    });
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(entry),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(&pl),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (layout, pipeline)
+}
+
+pub fn shader_module(device: &wgpu::Device, label: &str, source: String) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+/// A storage buffer of `bytes` bytes (at least 16, so empty arrays still bind).
+pub fn storage_buffer(device: &wgpu::Device, label: &str, bytes: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(4),
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// A storage buffer holding `data` (padded to at least 16 bytes).
+pub fn storage_init<T: Pod>(device: &wgpu::Device, label: &str, data: &[T]) -> wgpu::Buffer {
+    let mut bytes = bytemuck::cast_slice::<T, u8>(data).to_vec();
+    bytes.resize(bytes.len().max(16).next_multiple_of(4), 0);
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: &bytes,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+/// A uniform buffer holding `value`, padded to a multiple of 16 bytes.
+pub fn uniform_init<T: Pod>(device: &wgpu::Device, label: &str, value: &T) -> wgpu::Buffer {
+    let mut bytes = bytemuck::bytes_of(value).to_vec();
+    bytes.resize(bytes.len().next_multiple_of(16), 0);
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: &bytes,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+/// A reusable staging buffer for reading storage buffers back (output frames, tests).
+pub struct Readback {
+    staging: wgpu::Buffer,
+    size: u64,
+}
+
+impl Readback {
+    pub fn new(device: &wgpu::Device, size: u64) -> Readback {
+        let size = size.max(16).next_multiple_of(4);
+        Readback {
+            staging: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            size,
+        }
+    }
+
+    /// The first `len` elements of `src`. Blocks until the GPU is done; grows if needed.
+    pub fn read<T: Pod>(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        src: &wgpu::Buffer,
+        len: usize,
+    ) -> Vec<T> {
+        let bytes = (len * std::mem::size_of::<T>()) as u64;
+        if bytes == 0 {
+            return Vec::new();
+        }
+        if bytes > self.size {
+            *self = Readback::new(device, bytes);
+        }
+        let copy = bytes.next_multiple_of(4);
+        let mut enc = device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(src, 0, &self.staging, 0, copy);
+        queue.submit([enc.finish()]);
+        let slice = self.staging.slice(..copy);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("device poll");
+        rx.recv()
+            .expect("map callback")
+            .expect("mapping the staging buffer");
+        let out = {
+            let view = slice.get_mapped_range().expect("mapped range");
+            bytemuck::pod_collect_to_vec::<u8, T>(&view[..bytes as usize])
+        };
+        self.staging.unmap();
+        out
+    }
+}

@@ -1,0 +1,575 @@
+//! GPU grid passes (hash/count, scan, scatter) and the density gather against the CPU
+//! reference. Integers must be equal; floats within 1e-5 of the field's scale. Needs a
+//! wgpu adapter: without one every test fails with a message naming mesa-vulkan-drivers.
+//! Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe).
+
+use glam::Vec2;
+use seepsph::case::{self, CaseFile};
+use seepsph::cpu::{density::density_strain_rate, grid::Grid, Rates};
+use seepsph::gpu::buffers::{GpuParticles, GpuRates};
+use seepsph::gpu::density::DensityStrainRate;
+use seepsph::gpu::grid::{GpuGrid, GridPasses, Scan};
+use seepsph::gpu::util::{storage_buffer, storage_init, Readback};
+use seepsph::gpu::{ContextOptions, GpuContext, Requirements};
+use seepsph::physics::{tait_pressure, Params, KIND_NAMES};
+use seepsph::sim;
+use seepsph::state::State;
+use std::path::Path;
+use std::time::Instant;
+
+fn context() -> GpuContext {
+    let opts = ContextOptions {
+        requirements: Requirements {
+            particles: 1 << 22,
+            cells: 1 << 20,
+        },
+        ..Default::default()
+    };
+    match GpuContext::new(&opts) {
+        Ok(c) => {
+            eprintln!("adapter: {}", c.summary);
+            c
+        }
+        Err(e) => panic!("GPU test needs an adapter: {e}"),
+    }
+}
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+}
+
+fn kodaka(dx: f64) -> CaseFile {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/kodaka2001.toml");
+    let mut c = case::load(&path).expect("kodaka2001.toml parses");
+    c.resolution.dx = dx;
+    c
+}
+
+fn first_mismatch<T: PartialEq + std::fmt::Debug>(what: &str, gpu: &[T], cpu: &[T]) {
+    assert_eq!(
+        gpu.len(),
+        cpu.len(),
+        "{what}: length GPU {} CPU {}",
+        gpu.len(),
+        cpu.len()
+    );
+    if let Some(i) = (0..gpu.len()).find(|&i| gpu[i] != cpu[i]) {
+        let bad = (0..gpu.len()).filter(|&i| gpu[i] != cpu[i]).count();
+        panic!(
+            "{what}: {bad} of {} entries differ; first at {i}: GPU {:?} CPU {:?}",
+            gpu.len(),
+            gpu[i],
+            cpu[i]
+        );
+    }
+}
+
+/// Build the grid of `pos` under `p` on the GPU and on the CPU; require equality.
+fn grid_parity(ctx: &GpuContext, passes: &GridPasses, p: &Params, pos: &[Vec2], label: &str) {
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut p = *p;
+    p.n_particles = pos.len() as u32;
+    let params = seepsph::gpu::util::uniform_init(device, "params", &p);
+    let pos_buf = storage_init(device, "pos", pos);
+    let grid = GpuGrid::new(device, passes, &p, &params, &pos_buf);
+    let mut enc = device.create_command_encoder(&Default::default());
+    grid.encode(passes, &mut enc);
+    let t = Instant::now();
+    queue.submit([enc.finish()]);
+    let mut rb = Readback::new(device, 16);
+    let g = grid.read(device, queue, &mut rb);
+    let gpu_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut c = Grid::default();
+    c.build(pos, &p);
+    let cpu_s = t.elapsed().as_secs_f64();
+    eprintln!(
+        "{label}: {} particles, {} cells: GPU build + read {:.1} ms, CPU build {:.1} ms",
+        pos.len(),
+        p.grid_nx * p.grid_ny,
+        gpu_s * 1e3,
+        cpu_s * 1e3
+    );
+    first_mismatch(&format!("{label} cell_of"), &g.cell_of, &c.cell_of);
+    first_mismatch(&format!("{label} count"), &g.count, &c.count);
+    first_mismatch(&format!("{label} start"), &g.start, &c.start);
+    first_mismatch(&format!("{label} sorted"), &g.sorted, &c.sorted);
+}
+
+#[test]
+fn grid_matches_cpu_on_kodaka_dx_5mm() {
+    let ctx = context();
+    let passes = GridPasses::new(&ctx.device);
+    let s = sim::setup(&kodaka(0.005));
+    let counts = s.state.counts();
+    eprintln!(
+        "kodaka dx=0.005: {:?}",
+        KIND_NAMES.iter().zip(counts).collect::<Vec<_>>()
+    );
+    assert!(s.state.len() >= 10_000);
+    grid_parity(&ctx, &passes, &s.params, &s.state.pos, "kodaka");
+    // The solver reorders particles by cell: the grid of the reordered state too.
+    let mut g = Grid::default();
+    g.build(&s.state.pos, &s.params);
+    let mut st = s.state.clone();
+    st.permute(&g.sorted);
+    grid_parity(&ctx, &passes, &s.params, &st.pos, "kodaka reordered");
+}
+
+#[test]
+fn grid_matches_cpu_on_degenerate_inputs() {
+    let ctx = context();
+    let passes = GridPasses::new(&ctx.device);
+    let p = sim::setup(&kodaka(0.005)).params;
+    let (x0, y0, h) = (p.grid_x0, p.grid_y0, p.cell_size);
+    let (nx, ny) = (p.grid_nx as i32, p.grid_ny as i32);
+    let mut pos = Vec::new();
+    // Exactly on cell edges (as f32 computes x0 + k h), one ulp either side, and past the
+    // grid on every side (clamped into the border cells).
+    for k in -2..=nx + 2 {
+        for m in [-2, 0, 1, 7, ny / 2, ny, ny + 3] {
+            let x = x0 + k as f32 * h;
+            let y = y0 + m as f32 * h;
+            for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                let xx = if dx > 0.0 {
+                    x.next_up()
+                } else if dx < 0.0 {
+                    x.next_down()
+                } else {
+                    x
+                };
+                let yy = if dy > 0.0 {
+                    y.next_up()
+                } else if dy < 0.0 {
+                    y.next_down()
+                } else {
+                    y
+                };
+                pos.push(Vec2::new(xx, yy));
+            }
+        }
+    }
+    // Lattice points of a dx lattice anchored at the grid origin (cell = 3 dx): quotients
+    // that are integers or near-integers in exact arithmetic.
+    for i in 0..(3 * nx) {
+        for j in [0, 3, 6, 30] {
+            pos.push(Vec2::new(x0 + i as f32 * p.dx, y0 + j as f32 * p.dx));
+            pos.push(Vec2::new(i as f32 * p.dx, j as f32 * p.dx));
+        }
+    }
+    // A full cell: 3000 coincident particles, then more spread over the first row.
+    let c = Vec2::new(x0 + 5.5 * h, y0 + 3.5 * h);
+    pos.extend(std::iter::repeat_n(c, 3000));
+    // Zeros, negative zero, huge and non-finite coordinates (CPU: saturating casts).
+    for v in [
+        0.0f32,
+        -0.0,
+        1e30,
+        -1e30,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        1e-40,
+    ] {
+        pos.push(Vec2::new(v, 0.1));
+        pos.push(Vec2::new(0.1, v));
+    }
+    // Random particles in between, so the special ones interleave with ordinary ones.
+    let mut r = Lcg(7);
+    let (w, hh) = (nx as f32 * h, ny as f32 * h);
+    let n_special = pos.len();
+    for k in 0..n_special {
+        pos.push(Vec2::new(x0 + r.next() * w, y0 + r.next() * hh));
+        if k % 3 == 0 {
+            pos.push(c);
+        }
+    }
+    // Shuffle deterministically so coincident particles are not contiguous in index.
+    for i in (1..pos.len()).rev() {
+        let j = (r.next() * (i + 1) as f32) as usize % (i + 1);
+        pos.swap(i, j);
+    }
+    assert!(pos.len() >= 10_000, "{} particles", pos.len());
+    grid_parity(&ctx, &passes, &p, &pos, "degenerate");
+    // Tiny inputs: one particle, all in one cell.
+    grid_parity(&ctx, &passes, &p, &[], "no particles");
+    grid_parity(&ctx, &passes, &p, &[c], "one particle");
+    grid_parity(&ctx, &passes, &p, &vec![c; 5000], "one cell");
+}
+
+#[test]
+fn folded_dispatch_more_than_65535_workgroups() {
+    // Workgroups of 32: 2.1 M particles need 65,539 workgroups, folded into y.
+    let ctx = context();
+    let passes = GridPasses::with_workgroups(&ctx.device, 32, 32);
+    let mut p = sim::setup(&kodaka(0.005)).params;
+    p.grid_nx = 900;
+    p.grid_ny = 600;
+    p.cell_size = 0.001;
+    let n = 65535 * 32 + 100;
+    let mut r = Lcg(11);
+    let pos: Vec<Vec2> = (0..n)
+        .map(|_| Vec2::new(p.grid_x0 + r.next() * 0.9, p.grid_y0 + r.next() * 0.6))
+        .collect();
+    grid_parity(&ctx, &passes, &p, &pos, "folded");
+}
+
+#[test]
+fn scan_matches_cpu_for_any_length() {
+    let ctx = context();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut rb = Readback::new(device, 16);
+    let mut r = Lcg(3);
+    for wg in [256u32, 32] {
+        let scan = Scan::new(device, wg);
+        let lens: Vec<u32> = vec![
+            1,
+            2,
+            wg - 1,
+            wg,
+            wg + 1,
+            wg * wg - 1,
+            wg * wg,
+            wg * wg + 1,
+            300_001,
+        ];
+        for &len in &lens {
+            let count: Vec<u32> = (0..len).map(|_| (r.next() * 40.0) as u32).collect();
+            let src = storage_init(device, "count", &count);
+            let dst = storage_buffer(device, "start", (len as u64 + 1) * 4);
+            let plan = scan.plan(device, &src, len, &dst, len + 1);
+            let mut enc = device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                scan.encode(&mut pass, &plan);
+            }
+            queue.submit([enc.finish()]);
+            let got: Vec<u32> = rb.read(device, queue, &dst, len as usize + 1);
+            let mut want = Vec::new();
+            seepsph::cpu::grid::exclusive_scan(&count, &mut want);
+            first_mismatch(
+                &format!("scan wg {wg} len {len} ({} levels)", plan.levels()),
+                &got,
+                &want,
+            );
+        }
+    }
+}
+
+/// Worst |gpu - cpu| relative to the field's scale (max |cpu|); fails above 1e-5.
+fn check_close(what: &str, gpu: &[f32], cpu: &[f32], ids: &[u32]) {
+    assert_eq!(gpu.len(), cpu.len());
+    let scale = cpu.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    let (mut worst, mut wi) = (0.0f32, 0usize);
+    for i in 0..cpu.len() {
+        let e = (gpu[i] - cpu[i]).abs();
+        // NaN counts as worst.
+        if e.is_nan() || e > worst {
+            worst = e;
+            wi = i;
+        }
+    }
+    let rel = if scale > 0.0 { worst / scale } else { worst };
+    eprintln!(
+        "{what}: scale {scale:.4e}, worst rel {rel:.2e} at index {wi} (id {})",
+        ids[wi]
+    );
+    assert!(
+        rel <= 1e-5,
+        "{what}: worst index {wi} (id {}): GPU {} CPU {}, |diff| {worst:e} = {rel:.2e} of scale {scale:e}",
+        ids[wi],
+        gpu[wi],
+        cpu[wi]
+    );
+}
+
+fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let passes = GridPasses::new(device);
+    let density = DensityStrainRate::new(device, seepsph::gpu::shader::WG_PARTICLES);
+    let gst = GpuParticles::upload(device, p, st);
+    let grid = GpuGrid::new(device, &passes, p, &gst.params, &gst.pos);
+    let rates = GpuRates::new(device, st.len() as u32);
+    let bg = density.bind(device, &gst, &grid, &rates);
+    let mut enc = device.create_command_encoder(&Default::default());
+    grid.encode(&passes, &mut enc);
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        density.encode(&mut pass, &bg, st.len() as u32);
+    }
+    let t = Instant::now();
+    queue.submit([enc.finish()]);
+    let mut rb = Readback::new(device, 16);
+    let (drho, grad_v, pore) = rates.read_density(device, queue, &mut rb);
+    let gpu_s = t.elapsed().as_secs_f64();
+    // Warm timing: the same command buffer content, bind groups reused.
+    let reps = 10;
+    let t = Instant::now();
+    for _ in 0..reps {
+        let mut enc = device.create_command_encoder(&Default::default());
+        grid.encode(&passes, &mut enc);
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            density.encode(&mut pass, &bg, st.len() as u32);
+        }
+        queue.submit([enc.finish()]);
+    }
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
+    let warm_ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
+    let t = Instant::now();
+    for _ in 0..reps {
+        let mut enc = device.create_command_encoder(&Default::default());
+        grid.encode(&passes, &mut enc);
+        queue.submit([enc.finish()]);
+    }
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
+    let grid_ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
+    let t = Instant::now();
+    let mut gw = Grid::default();
+    for _ in 0..reps {
+        gw.build(&st.pos, p);
+    }
+    let cpu_grid_ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
+    let mut cw = Rates::new(st.len());
+    let t = Instant::now();
+    for _ in 0..reps {
+        density_strain_rate(st, &gw, p, &mut cw);
+    }
+    let cpu_density_ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
+    eprintln!(
+        "{label}: warm, per call: GPU grid {grid_ms:.2} ms, grid + density {warm_ms:.2} ms; \
+         CPU grid {cpu_grid_ms:.2} ms, density {cpu_density_ms:.2} ms ({} threads)",
+        rayon::current_num_threads()
+    );
+
+    let t = Instant::now();
+    let mut g = Grid::default();
+    g.build(&st.pos, p);
+    let mut cpu = Rates::new(st.len());
+    density_strain_rate(st, &g, p, &mut cpu);
+    let cpu_s = t.elapsed().as_secs_f64();
+    eprintln!(
+        "{label}: {} particles: GPU grid + density + read {:.1} ms, CPU {:.1} ms",
+        st.len(),
+        gpu_s * 1e3,
+        cpu_s * 1e3
+    );
+    check_close(&format!("{label} drho"), &drho, &cpu.drho, &st.id);
+    for k in 0..4 {
+        let gk: Vec<f32> = grad_v.iter().map(|v| v[k]).collect();
+        let ck: Vec<f32> = cpu.grad_v.iter().map(|v| v[k]).collect();
+        check_close(&format!("{label} grad_v[{k}]"), &gk, &ck, &st.id);
+    }
+    check_close(&format!("{label} pore_p"), &pore, &cpu.pore_p, &st.id);
+}
+
+#[test]
+fn density_matches_cpu_on_kodaka() {
+    let ctx = context();
+    let s = sim::setup(&kodaka(0.005));
+    let p = s.params;
+    let mut st = s.state.clone();
+    // Zero velocity (the initial state): only the delta-SPH term is non-zero.
+    density_parity(&ctx, &p, &st, "kodaka at rest");
+    // A disturbed state: velocities with a linear part and noise, densities off rho0,
+    // pressures from the EOS, positions jittered (coincident pairs included).
+    let mut r = Lcg(5);
+    for i in 0..st.len() {
+        let x = st.pos[i];
+        if st.kind[i] <= 1 {
+            st.vel[i] = Vec2::new(
+                0.3 * x.y - 0.1 * x.x + 0.05 * (r.next() - 0.5),
+                0.2 * x.x + 0.05 * (r.next() - 0.5),
+            );
+            st.pos[i] += Vec2::new(r.next() - 0.5, r.next() - 0.5) * (0.3 * p.dx);
+            st.rho[i] *= 1.0 + 0.01 * (r.next() - 0.5);
+        }
+        st.pressure[i] = if st.kind[i] == 1 {
+            0.0
+        } else {
+            tait_pressure(st.rho[i], &p)
+        };
+    }
+    // Some soil held as a porous grid (KIND_GRID), so every kind is present.
+    let soil: Vec<usize> = (0..st.len()).filter(|&i| st.kind[i] == 1).collect();
+    for &i in soil.iter().step_by(40) {
+        st.kind[i] = seepsph::physics::KIND_GRID;
+        st.vel[i] = Vec2::ZERO;
+    }
+    assert!(st.counts().iter().all(|&c| c > 0), "{:?}", st.counts());
+    for i in (0..st.len()).step_by(997).skip(1) {
+        st.pos[i] = st.pos[i - 1];
+    }
+    density_parity(&ctx, &p, &st, "kodaka disturbed");
+}
+
+#[test]
+fn scatter_rank_orders_any_slot_permutation() {
+    // Atomic slot order happens to be ascending on some adapters (lavapipe runs a
+    // workgroup's lanes in order); feed the rank pass shuffled cells to test it on its own.
+    let ctx = context();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let passes = GridPasses::new(device);
+    let s = sim::setup(&kodaka(0.005));
+    let mut p = s.params;
+    let mut pos = s.state.pos.clone();
+    pos.extend(std::iter::repeat_n(pos[100], 700)); // one crowded cell
+    p.n_particles = pos.len() as u32;
+    let mut g = Grid::default();
+    g.build(&pos, &p);
+    let mut r = Lcg(9);
+    let mut shuffled = g.sorted.clone();
+    for c in 0..g.count.len() {
+        let seg = &mut shuffled[g.start[c] as usize..g.start[c + 1] as usize];
+        for i in (1..seg.len()).rev() {
+            let j = (r.next() * (i + 1) as f32) as usize % (i + 1);
+            seg.swap(i, j);
+        }
+    }
+    assert_ne!(shuffled, g.sorted);
+    let params = seepsph::gpu::util::uniform_init(device, "params", &p);
+    let cell_of = storage_init(device, "cell_of", &g.cell_of);
+    let start = storage_init(device, "start", &g.start);
+    let fill = storage_buffer(device, "fill", g.count.len() as u64 * 4);
+    let unsorted = storage_init(device, "unsorted", &shuffled);
+    let sorted = storage_buffer(device, "sorted", pos.len() as u64 * 4);
+    let (_atomic_bg, rank_bg) = passes
+        .scatter
+        .bind(device, &params, &cell_of, &start, &fill, &unsorted, &sorted);
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&passes.scatter.rank_pipeline);
+        pass.set_bind_group(0, &rank_bg, &[]);
+        seepsph::gpu::util::dispatch_items(&mut pass, p.n_particles, passes.scatter.wg);
+    }
+    queue.submit([enc.finish()]);
+    let mut rb = Readback::new(device, 16);
+    let got: Vec<u32> = rb.read(device, queue, &sorted, pos.len());
+    first_mismatch("rank of shuffled cells", &got, &g.sorted);
+}
+
+#[test]
+fn div_floor_rn_equals_rust_f32_division() {
+    // cell_coords divides with integer arithmetic so that the cell equals Rust's
+    // `((x - x0) / cell).floor() as i32` even where WGSL's division is approximate.
+    let ctx = context();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let src = seepsph::gpu::shader::compose(
+        r#"
+@group(0) @binding(0) var<storage, read> ab: array<vec2<f32>>;
+@group(0) @binding(1) var<storage, read_write> out: array<i32>;
+@compute @workgroup_size(WG_SIZE)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
+    if i < arrayLength(&out) {
+        out[i] = div_floor_rn(ab[i].x, ab[i].y);
+    }
+}
+"#,
+        64,
+    );
+    let module = seepsph::gpu::util::shader_module(device, "div test", src);
+    let (layout, pipeline) = seepsph::gpu::util::compute_pipeline(
+        device,
+        &module,
+        "main",
+        &[
+            seepsph::gpu::util::storage_entry(0, true),
+            seepsph::gpu::util::storage_entry(1, false),
+        ],
+    );
+    let mut r = Lcg(17);
+    let mut pairs: Vec<Vec2> = Vec::new();
+    let cells = [
+        0.015f32, 0.01, 0.0225, 0.0075, 1.0, 3.0, 0.1, 0.3, 7.0e-4, 1.7e-3,
+    ];
+    for &b in &cells {
+        for k in -50i32..2000 {
+            let a = k as f32 * b;
+            for a in [a, a.next_up(), a.next_down(), (k as f32 + 0.5) * b] {
+                pairs.push(Vec2::new(a, b));
+            }
+        }
+        // x - x0 as the grid computes it, x on a dx lattice.
+        for k in 0..3000 {
+            let x0 = -4.0f32 * (b / 3.0);
+            pairs.push(Vec2::new(k as f32 * (b / 3.0) - x0, b));
+        }
+        // Quotients near 2^31 and beyond, tiny and special values.
+        for q in [
+            2147483520.0f32,
+            2147483648.0,
+            4.0e9,
+            1.0e20,
+            -2147483648.0,
+            -3.0e9,
+        ] {
+            let a = q * b;
+            pairs.extend([a, a.next_up(), a.next_down()].map(|a| Vec2::new(a, b)));
+        }
+        for a in [
+            0.0f32,
+            -0.0,
+            1e-40,
+            -1e-40,
+            1e-30,
+            -1e-30,
+            f32::MIN_POSITIVE,
+        ] {
+            pairs.push(Vec2::new(a, b));
+        }
+        for a in [
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::MAX,
+            f32::MIN,
+        ] {
+            pairs.push(Vec2::new(a, b));
+        }
+    }
+    for _ in 0..200_000 {
+        let b = 10f32.powf(-4.0 + 4.0 * r.next());
+        let a = (r.next() - 0.1) * 10f32.powf(-3.0 + 6.0 * r.next());
+        pairs.push(Vec2::new(a, b));
+    }
+    let want: Vec<i32> = pairs.iter().map(|v| (v.x / v.y).floor() as i32).collect();
+    let ab = storage_init(device, "ab", &pairs);
+    let out = storage_buffer(device, "out", pairs.len() as u64 * 4);
+    let bg = seepsph::gpu::util::bind_group(device, "div", &layout, &[(0, &ab), (1, &out)]);
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bg, &[]);
+        seepsph::gpu::util::dispatch_items(&mut pass, pairs.len() as u32, 64);
+    }
+    queue.submit([enc.finish()]);
+    let mut rb = Readback::new(device, 16);
+    let got: Vec<i32> = rb.read(device, queue, &out, pairs.len());
+    if let Some(i) = (0..got.len()).find(|&i| got[i] != want[i]) {
+        panic!(
+            "div_floor_rn({:e}, {:e}) = {} on the GPU, Rust {} ({} of {} differ)",
+            pairs[i].x,
+            pairs[i].y,
+            got[i],
+            want[i],
+            (0..got.len()).filter(|&i| got[i] != want[i]).count(),
+            got.len()
+        );
+    }
+}

@@ -1,0 +1,164 @@
+//! Every composed shader parses and validates with naga, and each WGSL struct shared with
+//! Rust has the Rust `#[repr(C)]` struct's size and member offsets, read from naga's
+//! layouter on the parsed module. No GPU needed.
+
+use seepsph::gpu::grid::ScanLevel;
+use seepsph::gpu::shader;
+use seepsph::physics::Params;
+use std::mem::{offset_of, size_of};
+
+fn parse(name: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: WGSL parse error:\n{}", e.emit_to_string(src)));
+    let mut v = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    );
+    v.validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: naga validation error:\n{}", e.emit_to_string(src)));
+    module
+}
+
+/// (size, [(member name, offset)]) of the struct `name` in `module`.
+fn wgsl_struct(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("struct {name} not in the module"));
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("{name} is not a struct");
+    };
+    assert_eq!(layouter[handle].size, *span);
+    let members = members
+        .iter()
+        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+        .collect();
+    (*span, members)
+}
+
+macro_rules! rust_layout {
+    ($t:ty; $($f:ident),* $(,)?) => {
+        vec![$((stringify!($f).to_string(), offset_of!($t, $f) as u32)),*]
+    };
+}
+
+fn params_rust() -> Vec<(String, u32)> {
+    rust_layout!(Params;
+        h, support, alpha_d, dx, grid_x0, grid_y0, cell_size, grid_nx, grid_ny, n_particles,
+        gravity, cfl, rho0_w, tait_b, tait_gamma, c_w, mu_w, alpha_w, beta_w, mass_w, delta_w,
+        rho0_s, bulk_k, shear_g, c_s, mc_alpha3, mc_kc, p_apex, rho_apex_s, alpha_s, beta_s,
+        mass_s, soil_weight, drag_w, drag_s, buoyancy_fraction, porosity, tank_w, tank_h)
+}
+
+fn check_struct(
+    module: &naga::Module,
+    file: &str,
+    name: &str,
+    size: usize,
+    rust: &[(String, u32)],
+) {
+    let (wsize, wmembers) = wgsl_struct(module, name);
+    // The Rust list must cover the whole struct: every member is 4 bytes, no padding.
+    assert_eq!(
+        rust.len() * 4,
+        size,
+        "{name}: the Rust field list in this test misses fields"
+    );
+    assert_eq!(
+        wsize as usize, size,
+        "{file}: WGSL {name} size {wsize} != Rust {size}"
+    );
+    assert_eq!(
+        wmembers.len(),
+        rust.len(),
+        "{file}: WGSL {name} has {} members, Rust {}",
+        wmembers.len(),
+        rust.len()
+    );
+    for (w, r) in wmembers.iter().zip(rust) {
+        assert_eq!(
+            w, r,
+            "{file}: {name} member (name, offset) WGSL {w:?} != Rust {r:?}"
+        );
+    }
+}
+
+#[test]
+fn every_composed_shader_validates() {
+    let all = shader::all_composed();
+    assert!(all.len() >= 4);
+    for (name, src) in &all {
+        parse(name, src);
+    }
+    // Other workgroup sizes compose too (the passes take the size from Rust).
+    for wg in [32, 64, 256] {
+        parse("scan.wgsl", &shader::compose(shader::SCAN, wg));
+        parse("hash_count.wgsl", &shader::compose(shader::HASH_COUNT, wg));
+    }
+}
+
+#[test]
+fn params_layout_matches_rust() {
+    let rust = params_rust();
+    // Params is in common.wgsl, so in every composed shader: check them all.
+    for (name, src) in shader::all_composed() {
+        let m = parse(name, &src);
+        check_struct(&m, name, "Params", size_of::<Params>(), &rust);
+    }
+}
+
+#[test]
+fn scan_level_layout_matches_rust() {
+    let src = shader::compose(shader::SCAN, shader::WG_SCAN);
+    let m = parse("scan.wgsl", &src);
+    let rust = rust_layout!(ScanLevel; n_src, n, n_blocks, _pad);
+    check_struct(&m, "scan.wgsl", "ScanLevel", size_of::<ScanLevel>(), &rust);
+}
+
+#[test]
+fn common_has_the_shared_functions() {
+    let m = parse("common.wgsl", &shader::compose("", 64));
+    let names: Vec<&str> = m
+        .functions
+        .iter()
+        .filter_map(|(_, f)| f.name.as_deref())
+        .collect();
+    for f in [
+        "wendland_w",
+        "wendland_grad_factor",
+        "is_boundary",
+        "is_soil_wall",
+        "is_porous",
+        "tait_pressure",
+        "hooke_pressure",
+        "sqrt_j2",
+        "mohr_coulomb_return",
+        "cell_coords",
+    ] {
+        assert!(names.contains(&f), "common.wgsl lacks fn {f}");
+    }
+}
+
+#[test]
+fn layout_check_catches_a_mismatch() {
+    // Swap two members of the WGSL Params: same size, wrong offsets. The check must fail.
+    let src = shader::compose("", 64).replacen(
+        "    h: f32,\n    support: f32,",
+        "    support: f32,\n    h: f32,",
+        1,
+    );
+    assert_ne!(
+        src,
+        shader::compose("", 64),
+        "the test's replacement did not apply"
+    );
+    let m = parse("mutated", &src);
+    let rust = params_rust();
+    let r = std::panic::catch_unwind(|| {
+        check_struct(&m, "mutated", "Params", size_of::<Params>(), &rust)
+    });
+    assert!(r.is_err(), "swapped members were not detected");
+}
