@@ -46,6 +46,10 @@ pub struct GpuRates {
     /// [dvx/dx, dvx/dy, dvy/dx, dvy/dy] as vec4<f32>.
     pub grad_v: wgpu::Buffer,
     pub pore_p: wgpu::Buffer,
+    /// Jaumann stress rate (sxx, syy, sxy, szz) as vec4<f32> (stress pass).
+    pub dstress: wgpu::Buffer,
+    /// Acceleration as vec2<f32> (momentum pass).
+    pub acc: wgpu::Buffer,
 }
 
 impl GpuRates {
@@ -56,6 +60,8 @@ impl GpuRates {
             drho: storage_buffer(device, "drho", n64 * 4),
             grad_v: storage_buffer(device, "grad_v", n64 * 16),
             pore_p: storage_buffer(device, "pore_p", n64 * 4),
+            dstress: storage_buffer(device, "dstress", n64 * 16),
+            acc: storage_buffer(device, "acc", n64 * 8),
         }
     }
 
