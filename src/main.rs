@@ -10,7 +10,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "seepsph", version, about = "Two-phase soil-water SPH: seepage failure behind a sheet pile")]
+#[command(
+    name = "seepsph",
+    version,
+    about = "Two-phase soil-water SPH: seepage failure behind a sheet pile"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -40,6 +44,15 @@ enum Cmd {
     Check {
         #[command(flatten)]
         args: CaseArgs,
+    },
+    /// List the wgpu adapters (name, backend, device type) and mark the one that would be picked.
+    Adapters {
+        /// Backends to list: vulkan, gl, metal, dx12 (default: WGPU_BACKEND, else all).
+        #[arg(long)]
+        gpu_backend: Option<String>,
+        /// Adapter to mark: index or name substring.
+        #[arg(long)]
+        adapter: Option<String>,
     },
     /// Run a case and write summary.json and series.csv into --out.
     Run {
@@ -86,7 +99,10 @@ fn print_check(c: &CaseFile, path: &Path) {
         c.resolution.dx, d.h, c.resolution.h_over_dx, d.support, c.resolution.boundary_layers
     );
     if c.water.is_some() {
-        println!("water           c0 = {:.3} m/s, Tait B = {:.4e} Pa", d.c_water, d.tait_b);
+        println!(
+            "water           c0 = {:.3} m/s, Tait B = {:.4e} Pa",
+            d.c_water, d.tait_b
+        );
     }
     if let Some(s) = &c.soil {
         println!(
@@ -109,20 +125,59 @@ fn print_check(c: &CaseFile, path: &Path) {
         d.dt_initial, d.dt_cfl, d.dt_viscous, d.dt_drag
     );
     let est = (c.run.t_end / d.dt_initial).ceil();
-    println!("run             t_end = {} s: about {est:.0} steps at dt0", c.run.t_end);
+    println!(
+        "run             t_end = {} s: about {est:.0} steps at dt0",
+        c.run.t_end
+    );
     let counts = setup.state.counts();
     let list: Vec<String> = KIND_NAMES
         .iter()
         .zip(counts)
         .map(|(n, k)| format!("{n} {k}"))
         .collect();
-    println!("particles       {} (total {})", list.join(", "), setup.state.len());
+    println!(
+        "particles       {} (total {})",
+        list.join(", "),
+        setup.state.len()
+    );
 }
 
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     match cli.cmd {
+        Cmd::Adapters {
+            gpu_backend,
+            adapter,
+        } => {
+            let opts = seepsph::gpu::ContextOptions {
+                backend: gpu_backend.or_else(|| std::env::var("WGPU_BACKEND").ok()),
+                adapter,
+                ..Default::default()
+            };
+            match seepsph::gpu::context::list_adapters(&opts) {
+                Ok((list, picked)) => {
+                    if list.is_empty() {
+                        eprintln!(
+                            "{}",
+                            seepsph::gpu::GpuError::NoAdapter {
+                                backends: "all".into()
+                            }
+                        );
+                        return ExitCode::from(1);
+                    }
+                    for a in &list {
+                        let mark = if Some(a.index) == picked { "*" } else { " " };
+                        println!("{mark} {a}");
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Cmd::Check { args } => match load_case(&args, None) {
             Ok(c) => {
                 print_check(&c, &args.case);
@@ -153,7 +208,9 @@ fn main() -> ExitCode {
                     eprintln!("error: `--threads` = 0: must be at least 1");
                     return ExitCode::from(2);
                 }
-                let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+                let _ = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global();
             }
             if steps == Some(0) {
                 eprintln!("error: `--steps` = 0: must be at least 1");
@@ -170,7 +227,16 @@ fn main() -> ExitCode {
                 max_steps: steps.unwrap_or(c.run.max_steps),
             };
             let progress = std::io::stderr().is_terminal();
-            match sim::run(&c, &args.case, &mut solver, setup.derived, &params, limits, &out, progress) {
+            match sim::run(
+                &c,
+                &args.case,
+                &mut solver,
+                setup.derived,
+                &params,
+                limits,
+                &out,
+                progress,
+            ) {
                 Ok(r) => {
                     let s = &r.summary;
                     println!(

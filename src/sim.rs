@@ -11,25 +11,40 @@ use std::time::Instant;
 
 /// What a backend offers the run loop.
 pub trait Solver {
-    /// One step with dt at most `dt_cap`; returns the dt taken.
-    fn step(&mut self, dt_cap: f64) -> Result<f32, StepError>;
+    /// Step until the clock reaches `target` exactly (the last step is shortened to land
+    /// on it) or `max_steps` steps have been taken in all, whichever comes first. The GPU
+    /// backend submits batches of steps and reads back only its clock in between.
+    fn advance(&mut self, target: f64, max_steps: u64) -> Result<(), StepError>;
     fn time(&self) -> f64;
     fn steps(&self) -> u64;
+    /// (smallest, largest, last) dt so far.
+    fn dt_stats(&self) -> (f64, f64, f64);
     /// The current particle state (a read-back on the GPU).
     fn state(&mut self) -> &State;
     fn backend(&self) -> &'static str;
     fn adapter(&self) -> Adapter;
 }
 
+/// Steps of a CPU solver towards `target` (see `Solver::advance`).
+pub fn cpu_advance(s: &mut CpuSolver, target: f64, max_steps: u64) -> Result<(), StepError> {
+    while s.time < target && s.steps < max_steps {
+        s.step(target - s.time)?;
+    }
+    Ok(())
+}
+
 impl Solver for CpuSolver {
-    fn step(&mut self, dt_cap: f64) -> Result<f32, StepError> {
-        CpuSolver::step(self, dt_cap)
+    fn advance(&mut self, target: f64, max_steps: u64) -> Result<(), StepError> {
+        cpu_advance(self, target, max_steps)
     }
     fn time(&self) -> f64 {
         self.time
     }
     fn steps(&self) -> u64 {
         self.steps
+    }
+    fn dt_stats(&self) -> (f64, f64, f64) {
+        (self.dt_min as f64, self.dt_max as f64, self.last_dt as f64)
     }
     fn state(&mut self) -> &State {
         &self.state
@@ -230,69 +245,62 @@ pub fn run(
         indicatif::ProgressBar::hidden()
     };
     let t0 = Instant::now();
-    let (mut dt_min, mut dt_max) = (f64::INFINITY, 0.0f64);
     let mut error = None;
-    let (mut last_row_step, mut last_dt) = (0u64, 0.0f64);
-    let eps = 1e-12;
-    loop {
-        let t = solver.time();
-        let steps = solver.steps();
-        if limits.max_steps > 0 && steps >= limits.max_steps {
+    let max_steps = if limits.max_steps > 0 {
+        limits.max_steps
+    } else {
+        u64::MAX
+    };
+    let t_end = if limits.max_steps > 0 {
+        f64::INFINITY
+    } else {
+        limits.t_end
+    };
+    let mut last_row_step = 0u64;
+    while solver.time() < t_end && solver.steps() < max_steps {
+        let target = next_out.min(t_end);
+        let result = solver.advance(target, max_steps);
+        let (t, n) = (solver.time(), solver.steps());
+        let last_dt = solver.dt_stats().2;
+        if let Err(e) = result {
+            // Keep the last state in the series so the user sees where it went wrong.
+            let row = probes.row(solver.state(), t, last_dt, n);
+            series.write(&row)?;
+            error = Some(e);
             break;
         }
-        if limits.max_steps == 0 && t >= limits.t_end - eps {
-            break;
+        if t >= next_out {
+            let row = probes.row(solver.state(), t, last_dt, n);
+            series.write(&row)?;
+            last_row_step = n;
+            while next_out <= t {
+                next_out += interval;
+            }
         }
-        let cap = (next_out - t).min(limits.t_end - t).max(eps);
-        match solver.step(cap) {
-            Ok(dt) => {
-                last_dt = dt as f64;
-                dt_min = dt_min.min(dt as f64);
-                dt_max = dt_max.max(dt as f64);
-                let t = solver.time();
-                if t >= next_out - 1e-9 * interval {
-                    let n = solver.steps();
-                    let row = probes.row(solver.state(), t, dt as f64, n);
-                    series.write(&row)?;
-                    last_row_step = n;
-                    while next_out <= t + 1e-9 * interval {
-                        next_out += interval;
-                    }
-                }
-                if progress && solver.steps().is_multiple_of(20) {
-                    let el = t0.elapsed().as_secs_f64();
-                    bar.set_position(if limits.max_steps > 0 {
-                        solver.steps()
-                    } else {
-                        (t * 1e6) as u64
-                    });
-                    bar.set_message(format!(
-                        "t = {:.4} s, {} steps, {:.0} steps/s",
-                        t,
-                        solver.steps(),
-                        solver.steps() as f64 / el.max(1e-9)
-                    ));
-                }
-            }
-            Err(e) => {
-                // Keep the last state in the series so the user sees where it went wrong.
-                let (t, n) = (solver.time(), solver.steps());
-                let row = probes.row(solver.state(), t, 0.0, n);
-                series.write(&row)?;
-                error = Some(e);
-                break;
-            }
+        if progress {
+            let el = t0.elapsed().as_secs_f64();
+            bar.set_position(if limits.max_steps > 0 {
+                n
+            } else {
+                (t * 1e6) as u64
+            });
+            bar.set_message(format!(
+                "t = {t:.4} s, {n} steps, {:.0} steps/s",
+                n as f64 / el.max(1e-9)
+            ));
         }
     }
     if error.is_none() && last_row_step != solver.steps() {
         // The final state, when the run stopped between output times (--steps).
         let (t, n) = (solver.time(), solver.steps());
+        let last_dt = solver.dt_stats().2;
         let row = probes.row(solver.state(), t, last_dt, n);
         series.write(&row)?;
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let steps = solver.steps();
+    let (dt_min, dt_max, _) = solver.dt_stats();
     let summary = Summary {
         case: case.name.clone(),
         case_file: case_file.display().to_string(),
@@ -310,8 +318,8 @@ pub fn run(
         } else {
             0.0
         },
-        dt_min: if dt_min.is_finite() { dt_min } else { 0.0 },
-        dt_max,
+        dt_min: if steps > 0 { dt_min } else { 0.0 },
+        dt_max: if steps > 0 { dt_max } else { 0.0 },
         status: match &error {
             None => "ok".into(),
             Some(e) => e.to_string(),

@@ -14,7 +14,10 @@ use seepsph::state::State;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 40) as f32) / (1u64 << 24) as f32
     }
 }
@@ -123,7 +126,8 @@ fn kernel_gradient_is_antisymmetric_and_compact() {
         let r = r2.sqrt();
         if r > 0.05 * p.h && r < p.support * 0.95 {
             let e = 1e-4 * p.h;
-            let dw = (wendland_w((r + e) * (r + e), &p) - wendland_w((r - e) * (r - e), &p)) / (2.0 * e);
+            let dw =
+                (wendland_w((r + e) * (r + e), &p) - wendland_w((r - e) * (r - e), &p)) / (2.0 * e);
             let analytic = wendland_grad_factor(r2, &p) * r;
             assert!(
                 (dw - analytic).abs() <= 2e-3 * analytic.abs().max(1.0),
@@ -189,7 +193,11 @@ fn jaumann_rate_rotates_stress_under_pure_rotation() {
     assert!((sqrt_j2(s) - sqrt_j2(s0)).abs() < 0.05);
     // Pure volumetric compression: only the deviatoric parts of eq. 20 change.
     let ds = jaumann_rate([0.0; 4], [-1.0, 0.0, 0.0, -1.0], 10.0);
-    assert!((ds[0] + ds[1] + ds[3]).abs() < 1e-4, "trace of dS = {:?}", ds);
+    assert!(
+        (ds[0] + ds[1] + ds[3]).abs() < 1e-4,
+        "trace of dS = {:?}",
+        ds
+    );
 }
 
 #[test]
@@ -256,8 +264,13 @@ fn neighbour_search_equals_brute_force() {
     assert_eq!(*grid.start.last().unwrap() as usize, st.len());
     for c in 0..grid.count.len() {
         let slice = &grid.sorted[grid.start[c] as usize..grid.start[c + 1] as usize];
-        assert!(slice.windows(2).all(|w| w[0] < w[1]), "cell {c} not ascending");
-        assert!(slice.iter().all(|&i| grid.cell_of[i as usize] as usize == c));
+        assert!(
+            slice.windows(2).all(|w| w[0] < w[1]),
+            "cell {c} not ascending"
+        );
+        assert!(slice
+            .iter()
+            .all(|&i| grid.cell_of[i as usize] as usize == c));
     }
     let s2 = p.support * p.support;
     for i in (0..st.len()).step_by(7) {
@@ -309,7 +322,11 @@ fn velocity_gradient_of_a_linear_field_is_exact_inside() {
     }
     // Continuity (eq. 13): D rho / Dt = -rho div v.
     let div = 0.4;
-    assert!((r.drho[centre] + p.rho0_w * div).abs() < 5e-3 * p.rho0_w * div, "{}", r.drho[centre]);
+    assert!(
+        (r.drho[centre] + p.rho0_w * div).abs() < 5e-3 * p.rho0_w * div,
+        "{}",
+        r.drho[centre]
+    );
 }
 
 #[test]
@@ -332,11 +349,17 @@ fn darcy_drag_on_water_and_soil_matches_the_continuum() {
     // Water: -R/(n rho_w) = -n gamma_w (v_w - v_s) / (k rho_w), the paper's f/rho_w.
     let want_w = -dv * (n * gamma_w / (k * p.rho0_w));
     let got_w = r.acc[water_centre];
-    assert!((got_w - want_w).length() < 0.01 * want_w.length(), "{got_w} vs {want_w}");
+    assert!(
+        (got_w - want_w).length() < 0.01 * want_w.length(),
+        "{got_w} vs {want_w}"
+    );
     // Soil: +R/rho_s with R = n^2 gamma_w (v_w - v_s)/k (mixture coupling).
     let want_s = dv * (n * n * gamma_w / (k * p.rho0_s));
     let got_s = r.acc[centre];
-    assert!((got_s - want_s).length() < 0.01 * want_s.length(), "{got_s} vs {want_s}");
+    assert!(
+        (got_s - want_s).length() < 0.01 * want_s.length(),
+        "{got_s} vs {want_s}"
+    );
     // Physical momentum is exchanged, not created: water particles stand for n m_w of pore
     // water, so n m_w a_w + m_s a_s sums to zero over the block.
     let mut total = Vec2::ZERO;
@@ -357,24 +380,40 @@ fn pair_forces_conserve_momentum_in_an_isolated_cluster() {
     p.gravity = 0.0;
     let mut rng = Lcg(5);
     for kind in [KIND_WATER, KIND_SOIL] {
-        let rho0 = if kind == KIND_WATER { p.rho0_w } else { p.rho0_s };
+        let rho0 = if kind == KIND_WATER {
+            p.rho0_w
+        } else {
+            p.rho0_s
+        };
         let mut st = State::default();
         for j in 0..20 {
             for i in 0..20 {
                 let jitter = Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * (0.3 * p.dx);
                 let x = Vec2::new(0.3 + i as f32 * p.dx, 0.3 + j as f32 * p.dx) + jitter;
-                let s: [f32; 4] = [rng.next() * 50.0, -rng.next() * 50.0, rng.next() * 20.0, 0.0];
+                let s: [f32; 4] = [
+                    rng.next() * 50.0,
+                    -rng.next() * 50.0,
+                    rng.next() * 20.0,
+                    0.0,
+                ];
                 st.push(x, kind, rho0 * (1.0 + 0.002 * rng.next()), s);
                 let last = st.len() - 1;
                 st.vel[last] = Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * 0.1;
             }
         }
         let r = rates_of(&mut st, &mut p);
-        let mass = if kind == KIND_WATER { p.mass_w } else { p.mass_s };
+        let mass = if kind == KIND_WATER {
+            p.mass_w
+        } else {
+            p.mass_s
+        };
         let total: Vec2 = r.acc.iter().map(|a| *a * mass).sum();
         let scale: f32 = r.acc.iter().map(|a| a.length() * mass).sum();
         assert!(scale > 0.0);
-        assert!(total.length() < 1e-4 * scale, "kind {kind}: net force {total} of {scale}");
+        assert!(
+            total.length() < 1e-4 * scale,
+            "kind {kind}: net force {total} of {scale}"
+        );
     }
 }
 
@@ -424,8 +463,15 @@ t_end = 0.3
             }
         }
     }
-    assert!(max_disp < 0.1 * c.resolution.dx as f32, "soil moved {max_disp} m");
-    assert!((sig / want - 1.0).abs() < 0.1, "sigma'_yy / gamma' depth = {}", sig / want);
+    assert!(
+        max_disp < 0.1 * c.resolution.dx as f32,
+        "soil moved {max_disp} m"
+    );
+    assert!(
+        (sig / want - 1.0).abs() < 0.1,
+        "sigma'_yy / gamma' depth = {}",
+        sig / want
+    );
 }
 
 #[test]

@@ -45,7 +45,10 @@ fn hydrostatic_column_stays_at_rest() {
         }
     }
     let scale = (g * depth).sqrt();
-    assert!(vmax < 0.01 * scale, "max speed {vmax} m/s against sqrt(gH) = {scale}");
+    assert!(
+        vmax < 0.01 * scale,
+        "max speed {vmax} m/s against sqrt(gH) = {scale}"
+    );
     let l2 = (e2 / n2).sqrt();
     assert!(l2 < 0.03, "relative L2 pressure error {l2}");
 }

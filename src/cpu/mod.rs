@@ -55,7 +55,9 @@ pub enum StepError {
         kind: &'static str,
         field: &'static str,
     },
-    #[error("step {step}, t = {time:.6} s: {kind} particle {id} left the tank at ({x:.4}, {y:.4}) m")]
+    #[error(
+        "step {step}, t = {time:.6} s: {kind} particle {id} left the tank at ({x:.4}, {y:.4}) m"
+    )]
     LeftTank {
         step: u64,
         time: f64,
@@ -79,6 +81,8 @@ pub struct CpuSolver {
     pub time: f64,
     pub steps: u64,
     pub last_dt: f32,
+    pub dt_min: f32,
+    pub dt_max: f32,
     phases: timestep::Phases,
 }
 
@@ -95,6 +99,8 @@ impl CpuSolver {
             time: 0.0,
             steps: 0,
             last_dt: 0.0,
+            dt_min: f32::INFINITY,
+            dt_max: 0.0,
             phases,
         }
     }
@@ -126,12 +132,28 @@ impl CpuSolver {
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
         // does not write (boundary positions, held soil) keep their y^n values.
         self.start.clone_from(&self.state);
-        integrate::integrate(&self.start, &self.rates, dt, Stage::Predictor, &p, &mut self.state);
+        integrate::integrate(
+            &self.start,
+            &self.rates,
+            dt,
+            Stage::Predictor,
+            &p,
+            &mut self.state,
+        );
         Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
-        integrate::integrate(&self.start, &self.rates, dt, Stage::Corrector, &p, &mut self.state);
+        integrate::integrate(
+            &self.start,
+            &self.rates,
+            dt,
+            Stage::Corrector,
+            &p,
+            &mut self.state,
+        );
         self.time += if capped { dt_cap } else { dt as f64 };
         self.steps += 1;
         self.last_dt = dt;
+        self.dt_min = self.dt_min.min(dt);
+        self.dt_max = self.dt_max.max(dt);
         self.check()?;
         Ok(dt)
     }
@@ -163,11 +185,24 @@ pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), S
         };
         if let Some(field) = bad_field {
             let id = st.id[i] as usize;
-            return Err(StepError::NonFinite { step, time, id, kind, field });
+            return Err(StepError::NonFinite {
+                step,
+                time,
+                id,
+                kind,
+                field,
+            });
         }
         if x.x < p.grid_x0 || x.x > x1 || x.y < p.grid_y0 || x.y > y1 {
             let id = st.id[i] as usize;
-            return Err(StepError::LeftTank { step, time, id, kind, x: x.x, y: x.y });
+            return Err(StepError::LeftTank {
+                step,
+                time,
+                id,
+                kind,
+                x: x.x,
+                y: x.y,
+            });
         }
     }
     Ok(())

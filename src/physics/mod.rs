@@ -128,7 +128,12 @@ impl Derived {
                 let c0 = w
                     .sound_speed
                     .unwrap_or(w.speed_factor * (2.0 * g * depth).sqrt());
-                (c0, c0 * c0 * w.density / w.tait_exponent, w.density, w.viscosity)
+                (
+                    c0,
+                    c0 * c0 * w.density / w.tait_exponent,
+                    w.density,
+                    w.viscosity,
+                )
             }
             None => (0.0, 0.0, 1000.0, 0.0),
         };
@@ -166,7 +171,10 @@ impl Derived {
                     "paper: 50 rho0 g Hmax".to_string(),
                 ),
                 BulkModulus::Value(v) => (*v * s.stiffness_scale, "explicit value".to_string()),
-                _ => (e / (3.0 * (1.0 - 2.0 * nu)), "elastic: E / (3 (1 - 2 nu))".to_string()),
+                _ => (
+                    e / (3.0 * (1.0 - 2.0 * nu)),
+                    "elastic: E / (3 (1 - 2 nu))".to_string(),
+                ),
             };
             let gmod = e / (2.0 * (1.0 + nu));
             d.young_modulus_used = e;
