@@ -1,6 +1,7 @@
 //! seepsph: two-phase soil-water WC-SPH (weakly compressible smoothed particle
 //! hydrodynamics) for seepage failure behind a sheet pile. See README.md.
 
+pub mod bench;
 pub mod case;
 pub mod cpu;
 pub mod gpu;
