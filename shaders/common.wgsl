@@ -227,3 +227,68 @@ fn cell_coords(x: vec2<f32>, p: Params) -> vec2<i32> {
 fn folded_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
 }
+
+// ---- Simulated time (src/gpu/timestep.rs: `Clock`, the #[repr(C)] mirror) ----
+// One storage buffer per run, owned by the GPU between host writes: `choose_dt`
+// (shaders/timestep.wgsl) picks each step's dt and advances t; integrate reads dt. Time is a
+// double-single pair t = t_hi + t_lo (|t_lo| <= ulp(t_hi) / 2), about 48 significant bits.
+// The host writes target_* (where to land), dt_const and c_max; it reads t and the dt
+// statistics back. Scalars only (no implicit padding), 48 bytes; checked by
+// tests/gpu_layout.rs.
+struct Clock {
+    t_hi: f32,
+    t_lo: f32,
+    target_hi: f32,
+    target_lo: f32,
+    // This step's dt; 0 once t >= target (integrate then leaves the state unchanged).
+    dt: f32,
+    dt_min: f32,
+    dt_max: f32,
+    // Steps taken with dt > 0.
+    steps: u32,
+    // Constant (viscous, drag) limit, cpu::timestep::constant_limit; f32::MAX for none.
+    dt_const: f32,
+    // Phase-dependent sound speed of cpu::timestep::time_step.
+    c_max: f32,
+    // Always 0 (the host never writes anything else): the run-time zero of `ds_keep`.
+    zero: u32,
+    // dt of the last step that moved (dt > 0), for the series output.
+    dt_last: f32,
+}
+
+// The double-single arithmetic below is exact only if the compiler evaluates it as written:
+// (a + b) - a = b holds in real arithmetic, and Mesa (lavapipe, llvmpipe) does fold it,
+// which zeroes every error term (WGSL has no `precise`). `ds_keep` ORs a zero the compiler
+// cannot see (read from a buffer at run time: Clock.zero) into the bits of each
+// intermediate, so no algebraic identity applies across it. It costs one OR.
+fn ds_keep(x: f32, zero: u32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) | zero);
+}
+
+// Error-free sum (Knuth's two-sum): a + b = s + e exactly, s = fl(a + b). `zero` must be a
+// run-time 0.
+fn two_sum(a: f32, b: f32, zero: u32) -> vec2<f32> {
+    let s = ds_keep(a + b, zero);
+    let bb = ds_keep(s - a, zero);
+    let e = (a - ds_keep(s - bb, zero)) + (b - bb);
+    return vec2<f32>(s, e);
+}
+
+// Error-free sum for |a| >= |b| (or a = 0): the renormalisation of a double-single.
+fn quick_two_sum(a: f32, b: f32, zero: u32) -> vec2<f32> {
+    let s = ds_keep(a + b, zero);
+    let e = b - ds_keep(s - a, zero);
+    return vec2<f32>(s, e);
+}
+
+// Double-single t = (hi, lo) + f32 b, renormalised.
+fn ds_add_f32(t: vec2<f32>, b: f32, zero: u32) -> vec2<f32> {
+    let s = two_sum(t.x, b, zero);
+    return quick_two_sum(s.x, s.y + t.y, zero);
+}
+
+// (a - b) rounded to f32, for double-singles a and b.
+fn ds_sub_to_f32(a: vec2<f32>, b: vec2<f32>, zero: u32) -> f32 {
+    let d = two_sum(a.x, -b.x, zero);
+    return d.x + (d.y + (a.y - b.y));
+}

@@ -4,7 +4,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use seepsph::case::{self, CaseFile, Overrides};
 use seepsph::cpu::CpuSolver;
 use seepsph::physics::{Derived, KIND_NAMES};
-use seepsph::sim::{self, RunLimits};
+use seepsph::gpu::solver::GpuSolver;
+use seepsph::sim::{self, RunLimits, Solver};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -20,10 +21,58 @@ struct Cli {
     cmd: Cmd,
 }
 
-#[derive(Clone, Copy, ValueEnum, Debug)]
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
 enum Backend {
+    /// The GPU if an adapter exists, else the CPU (with a notice).
+    Auto,
+    /// The WGSL solver on a wgpu adapter.
+    Gpu,
     /// The rayon CPU reference solver.
     Cpu,
+}
+
+/// GPU selection flags shared by run and bench.
+#[derive(clap::Args, Clone, Default)]
+struct GpuArgs {
+    /// Adapter: index or name substring (see `seepsph adapters`).
+    #[arg(long)]
+    adapter: Option<String>,
+    /// GPU backend: vulkan, gl, metal or dx12 (default: WGPU_BACKEND, else all).
+    #[arg(long)]
+    gpu_backend: Option<String>,
+}
+
+impl GpuArgs {
+    fn options(&self) -> seepsph::gpu::ContextOptions {
+        seepsph::gpu::ContextOptions {
+            backend: self
+                .gpu_backend
+                .clone()
+                .or_else(|| std::env::var("WGPU_BACKEND").ok()),
+            adapter: self.adapter.clone(),
+            ..Default::default()
+        }
+    }
+}
+
+/// The solver for a backend choice; `Auto` falls back to the CPU with a one-line notice.
+fn make_solver(
+    backend: Backend,
+    gpu: &GpuArgs,
+    params: seepsph::physics::Params,
+    state: seepsph::state::State,
+) -> Result<Box<dyn Solver>, String> {
+    if backend == Backend::Cpu {
+        return Ok(Box::new(CpuSolver::new(params, state)));
+    }
+    match GpuSolver::new(gpu.options(), params, state.clone()) {
+        Ok(s) => Ok(Box::new(s)),
+        Err(e) if backend == Backend::Auto => {
+            eprintln!("notice: GPU unavailable ({e}); running on the CPU");
+            Ok(Box::new(CpuSolver::new(params, state)))
+        }
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 #[derive(clap::Args, Clone)]
@@ -62,8 +111,10 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Solver backend.
-        #[arg(long, value_enum, default_value = "cpu")]
+        #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
+        #[command(flatten)]
+        gpu: GpuArgs,
         /// Run exactly this many steps (overrides the end time).
         #[arg(long)]
         steps: Option<u64>,
@@ -192,6 +243,7 @@ fn main() -> ExitCode {
             args,
             out,
             backend,
+            gpu,
             steps,
             frame_every,
             threads,
@@ -219,8 +271,12 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| sim::default_out(&c));
             let setup = sim::setup(&c);
             let params = setup.params;
-            let mut solver = match backend {
-                Backend::Cpu => CpuSolver::new(params, setup.state),
+            let mut solver = match make_solver(backend, &gpu, params, setup.state) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
             };
             let limits = RunLimits {
                 t_end: c.run.t_end,
@@ -230,7 +286,7 @@ fn main() -> ExitCode {
             match sim::run(
                 &c,
                 &args.case,
-                &mut solver,
+                solver.as_mut(),
                 setup.derived,
                 &params,
                 limits,

@@ -21,6 +21,11 @@ pub trait Solver {
     fn dt_stats(&self) -> (f64, f64, f64);
     /// The current particle state (a read-back on the GPU).
     fn state(&mut self) -> &State;
+    /// Stop on a non-finite value or a particle outside the tank. The CPU checks every
+    /// step itself; the GPU checks the state it reads back, at every output time.
+    fn check(&mut self) -> Result<(), StepError> {
+        Ok(())
+    }
     fn backend(&self) -> &'static str;
     fn adapter(&self) -> Adapter;
 }
@@ -259,7 +264,13 @@ pub fn run(
     let mut last_row_step = 0u64;
     while solver.time() < t_end && solver.steps() < max_steps {
         let target = next_out.min(t_end);
-        let result = solver.advance(target, max_steps);
+        let result = solver.advance(target, max_steps).and_then(|_| {
+            if solver.time() >= next_out || solver.steps() >= max_steps {
+                solver.check()
+            } else {
+                Ok(())
+            }
+        });
         let (t, n) = (solver.time(), solver.steps());
         let last_dt = solver.dt_stats().2;
         if let Err(e) = result {

@@ -4,6 +4,7 @@
 
 use seepsph::gpu::grid::ScanLevel;
 use seepsph::gpu::shader;
+use seepsph::gpu::timestep::Clock;
 use seepsph::physics::Params;
 use std::mem::{offset_of, size_of};
 
@@ -90,6 +91,7 @@ fn check_struct(
 fn every_composed_shader_validates() {
     let all = shader::all_composed();
     assert!(all.len() >= 4);
+    assert!(all.iter().any(|(n, _)| *n == "momentum.wgsl"));
     for (name, src) in &all {
         parse(name, src);
     }
@@ -161,4 +163,32 @@ fn layout_check_catches_a_mismatch() {
         check_struct(&m, "mutated", "Params", size_of::<Params>(), &rust)
     });
     assert!(r.is_err(), "swapped members were not detected");
+}
+
+#[test]
+fn clock_layout_matches_rust() {
+    let rust = rust_layout!(Clock;
+        t_hi, t_lo, target_hi, target_lo, dt, dt_min, dt_max, steps, dt_const, c_max, zero,
+        dt_last);
+    assert_eq!(size_of::<Clock>() % 16, 0, "Clock must be a 16-byte multiple (uniform)");
+    // Clock is in common.wgsl: check every composed shader, the two that bind it included.
+    let all = shader::all_composed();
+    for want in ["timestep.wgsl", "integrate.wgsl", "stress.wgsl"] {
+        assert!(all.iter().any(|(n, _)| *n == want), "{want} not composed");
+    }
+    for (name, src) in all {
+        let m = parse(name, &src);
+        check_struct(&m, name, "Clock", size_of::<Clock>(), &rust);
+    }
+}
+
+#[test]
+fn integrate_stage_uniform_is_16_bytes() {
+    let m = parse(
+        "integrate.wgsl",
+        &shader::compose(shader::INTEGRATE, shader::WG_PARTICLES),
+    );
+    let (size, members) = wgsl_struct(&m, "Stage");
+    assert_eq!(size, 16);
+    assert_eq!(members[0], ("stage".to_string(), 0));
 }

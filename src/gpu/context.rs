@@ -74,7 +74,7 @@ pub enum GpuError {
 /// Bytes of the widest per-particle buffer (stress, velocity gradient: vec4<f32>).
 pub const BYTES_PER_PARTICLE_MAX: u64 = 16;
 /// Storage buffers the widest pass binds (density: 10).
-pub const STORAGE_BUFFERS_NEEDED: u32 = 10;
+pub const STORAGE_BUFFERS_NEEDED: u32 = super::integrate::INTEGRATE_STORAGE_BUFFERS;
 
 /// What the device must hold: sizes the requested limits.
 #[derive(Debug, Clone, Copy)]

@@ -9,7 +9,12 @@ pub mod buffers;
 pub mod context;
 pub mod density;
 pub mod grid;
+pub mod integrate;
+pub mod momentum;
 pub mod shader;
+pub mod solver;
+pub mod stress;
+pub mod timestep;
 pub mod util;
 
 pub use context::{ContextOptions, GpuContext, GpuError, Requirements};

@@ -12,6 +12,14 @@ pub const SCAN: &str = include_str!("../../shaders/scan.wgsl");
 pub const SCATTER: &str = include_str!("../../shaders/scatter.wgsl");
 /// Density rate, velocity gradient and pore pressure (cpu::density).
 pub const DENSITY: &str = include_str!("../../shaders/density.wgsl");
+/// Acceleration of water and soil, gravity included (cpu::momentum).
+pub const MOMENTUM: &str = include_str!("../../shaders/momentum.wgsl");
+/// Jaumann stress rate of the soil (cpu::stress).
+pub const STRESS: &str = include_str!("../../shaders/stress.wgsl");
+/// dt reduction and the clock (cpu::timestep, the landing rule of CpuSolver::step).
+pub const TIMESTEP: &str = include_str!("../../shaders/timestep.wgsl");
+/// Predictor / corrector, EOS and Mohr-Coulomb return (cpu::integrate).
+pub const INTEGRATE: &str = include_str!("../../shaders/integrate.wgsl");
 
 /// Default workgroup size of the particle passes.
 pub const WG_PARTICLES: u32 = 128;
@@ -33,5 +41,9 @@ pub fn all_composed() -> Vec<(&'static str, String)> {
         ("scan.wgsl", compose(SCAN, WG_SCAN)),
         ("scatter.wgsl", compose(SCATTER, WG_PARTICLES)),
         ("density.wgsl", compose(DENSITY, WG_PARTICLES)),
+        ("momentum.wgsl", compose(MOMENTUM, WG_PARTICLES)),
+        ("stress.wgsl", compose(STRESS, WG_PARTICLES)),
+        ("timestep.wgsl", compose(TIMESTEP, WG_PARTICLES)),
+        ("integrate.wgsl", compose(INTEGRATE, WG_PARTICLES)),
     ]
 }

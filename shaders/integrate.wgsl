@@ -1,0 +1,89 @@
+// Predictor-corrector time integration (cpu::integrate::integrate, eqs. 31-35), then the
+// equations of state and the Mohr-Coulomb return (cpu::integrate::eos_all) in the same pass:
+//   predictor:  phi^{n+1/2} = phi^n + dt/2 F(y^n),        x^{n+1/2} = x^n + dt/2 v^n
+//   corrector:  phi^{n+1}   = phi^n + dt F(y^{n+1/2}),    x^{n+1}   = x^n + dt v^{n+1/2}
+// for phi in (v, rho, S). Reads the start state y^n and the rates, writes the out state
+// (ping-pong). Walls, pile and held soil keep their start fields (copied, so that the out
+// buffers are complete). dt comes from the clock (choose_dt); dt = 0 (the clock is at its
+// target) copies every particle unchanged.
+
+struct Stage {
+    // 0: predictor, 1: corrector (cpu::integrate::Stage).
+    stage: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+const STAGE_PREDICTOR: u32 = 0u;
+const STAGE_CORRECTOR: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<uniform> stage: Stage;
+@group(0) @binding(2) var<uniform> clock: Clock;
+@group(0) @binding(3) var<storage, read> pos_n: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read> vel_n: array<vec2<f32>>;
+@group(0) @binding(5) var<storage, read> rho_n: array<f32>;
+@group(0) @binding(6) var<storage, read> pressure_n: array<f32>;
+@group(0) @binding(7) var<storage, read> stress_n: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> kind: array<u32>;
+@group(0) @binding(9) var<storage, read> drho: array<f32>;
+@group(0) @binding(10) var<storage, read> dstress: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read> acc: array<vec2<f32>>;
+@group(0) @binding(12) var<storage, read_write> pos_out: array<vec2<f32>>;
+@group(0) @binding(13) var<storage, read_write> vel_out: array<vec2<f32>>;
+@group(0) @binding(14) var<storage, read_write> rho_out: array<f32>;
+@group(0) @binding(15) var<storage, read_write> pressure_out: array<f32>;
+@group(0) @binding(16) var<storage, read_write> stress_out: array<vec4<f32>>;
+
+@compute @workgroup_size(WG_SIZE)
+fn integrate(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
+    if i >= params.n_particles {
+        return;
+    }
+    let k = kind[i];
+    let dt = clock.dt;
+    var x = pos_n[i];
+    var v = vel_n[i];
+    var rho = rho_n[i];
+    var pr = pressure_n[i];
+    var s = stress_n[i];
+    if (k == KIND_WATER || k == KIND_SOIL) && dt > 0.0 {
+        let half = 0.5 * dt;
+        let a = acc[i];
+        let ds = dstress[i];
+        if stage.stage == STAGE_PREDICTOR {
+            v = vel_n[i] + a * half;
+            x = pos_n[i] + vel_n[i] * half;
+            rho = rho_n[i] + half * drho[i];
+            s = stress_n[i] + half * ds;
+        } else {
+            let v_half = vel_n[i] + a * half;
+            x = pos_n[i] + v_half * dt;
+            v = vel_n[i] + a * dt;
+            rho = rho_n[i] + dt * drho[i];
+            s = stress_n[i] + dt * ds;
+        }
+        if k == KIND_SOIL {
+            // Tension cut-off: restart cracked soil from the apex density.
+            rho = max(rho, params.rho_apex_s);
+        }
+        // eos_all
+        if k == KIND_WATER {
+            pr = tait_pressure(rho, params);
+        } else {
+            pr = hooke_pressure(rho, params);
+            s = mohr_coulomb_return(s, pr, params);
+        }
+    }
+    pos_out[i] = x;
+    vel_out[i] = v;
+    rho_out[i] = rho;
+    pressure_out[i] = pr;
+    stress_out[i] = s;
+}

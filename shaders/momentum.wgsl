@@ -1,0 +1,237 @@
+// Momentum of water (eq. 30) and soil (eq. 29) with the cross-phase sums: one gather per
+// particle, the same functions, operations and neighbour order as cpu::momentum::momentum
+// (rows cy-1..cy+1, each row's cells contiguous in `sorted`, ascending particle index inside
+// a cell). Walls mirror the particle they meet, per pair (see src/cpu/momentum.rs):
+//   water: P_b = max(P_a + rho_a g (y_a - y_b), 0), tau_b = 0, rho_b = rho_a
+//   soil:  sigma_b = (min(sigma_xx,i, -p_apex), min(sigma_yy,i - gamma' (y_i - y_b), -p_apex),
+//          sigma_xy,i), rho_b = rho_i; the pore pressure continued hydrostatically into walls.
+// acc = the acceleration including gravity; zero for walls, pile and held soil.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read> vel: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> rho: array<f32>;
+@group(0) @binding(4) var<storage, read> pressure: array<f32>;
+@group(0) @binding(5) var<storage, read> stress: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> kind: array<u32>;
+@group(0) @binding(7) var<storage, read> start: array<u32>;
+@group(0) @binding(8) var<storage, read> sorted: array<u32>;
+@group(0) @binding(9) var<storage, read> grad_v: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> pore_p: array<f32>;
+@group(0) @binding(11) var<storage, read_write> acc_out: array<vec2<f32>>;
+
+// x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
+// and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
+// a*(b + c), on operations not marked exact (naga marks none); that rounds differently from
+// the CPU. A partial sum passed through `fence` is added as written. n_particles < 2^31, so
+// the OR sets no bit, but the compiler cannot know it.
+fn fence(x: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) | (params.n_particles >> 31u));
+}
+
+fn fence2(x: vec2<f32>) -> vec2<f32> {
+    return bitcast<vec2<f32>>(bitcast<vec2<u32>>(x) | vec2<u32>(params.n_particles >> 31u));
+}
+
+// Monaghan artificial viscosity (eq. 28) of a pair: (-alpha c phi + beta phi^2) / rho_bar
+// when approaching (v_ij . x_ij < 0), else 0; phi = h v_ij . x_ij / (r^2 + 0.01 h^2)
+// (cpu::momentum::artificial_viscosity).
+fn artificial_viscosity(
+    vr: f32,
+    r2: f32,
+    rho_bar: f32,
+    c: f32,
+    alpha: f32,
+    beta: f32,
+    h: f32,
+) -> f32 {
+    if vr >= 0.0 {
+        return 0.0;
+    }
+    let phi = h * vr / (r2 + 0.01 * h * h);
+    // Fenced: the two products must not share the factor phi.
+    let phi_b = fence(phi);
+    return (-alpha * c * phi + beta * phi_b * phi_b) / rho_bar;
+}
+
+// Viscous stress tau = mu eps of water (eqs. 11, 12) in plane strain, as (xx, yy, xy)
+// (cpu::momentum::viscous_stress); l = [dvx/dx, dvx/dy, dvy/dx, dvy/dy].
+fn viscous_stress(l: vec4<f32>, mu: f32) -> vec3<f32> {
+    let div = l.x + l.w;
+    return vec3<f32>(
+        mu * (2.0 * l.x - 2.0 / 3.0 * div),
+        mu * (2.0 * l.w - 2.0 / 3.0 * div),
+        mu * (l.y + l.z),
+    );
+}
+
+fn water_acc(i: u32) -> vec2<f32> {
+    let p = params;
+    let xi = pos[i];
+    let vi = vel[i];
+    let rho_i = rho[i];
+    let p_i = pressure[i];
+    let ir2 = 1.0 / (rho_i * rho_i);
+    let tau_i = viscous_stress(grad_v[i], p.mu_w);
+    var a = vec2<f32>(0.0);
+    var drag = vec2<f32>(0.0);
+
+    let cc = cell_coords(xi, p);
+    let s2 = p.support * p.support;
+    let nx = i32(p.grid_nx);
+    let y_lo = max(cc.y - CELL_REACH, 0);
+    let y_hi = min(cc.y + CELL_REACH, i32(p.grid_ny) - 1);
+    for (var yy = y_lo; yy <= y_hi; yy = yy + 1) {
+        let row = yy * nx;
+        let c0 = u32(row + max(cc.x - CELL_REACH, 0));
+        let c1 = u32(row + min(cc.x + CELL_REACH, nx - 1));
+        let end = start[c1 + 1u];
+        for (var t = start[c0]; t < end; t = t + 1u) {
+            let j = sorted[t];
+            let d = xi - pos[j];
+            let r2 = d.x * d.x + d.y * d.y;
+            if r2 >= s2 {
+                continue;
+            }
+            let kj = kind[j];
+            if kj == KIND_WATER || is_boundary(kj) {
+                let g = d * wendland_grad_factor(r2, p);
+                var rho_j: f32;
+                var p_j: f32;
+                var tau_j: vec3<f32>;
+                if kj == KIND_WATER {
+                    rho_j = rho[j];
+                    p_j = pressure[j];
+                    tau_j = viscous_stress(grad_v[j], p.mu_w);
+                } else {
+                    // Mirror: d.y = y_i - y_wall.
+                    rho_j = rho_i;
+                    p_j = max(p_i + rho_i * p.gravity * d.y, 0.0);
+                    tau_j = vec3<f32>(0.0);
+                }
+                let jr2 = 1.0 / (rho_j * rho_j);
+                let dvel = vi - vel[j];
+                let pij = artificial_viscosity(
+                    dvel.x * d.x + dvel.y * d.y,
+                    r2,
+                    0.5 * (rho_i + rho_j),
+                    p.c_w,
+                    p.alpha_w,
+                    p.beta_w,
+                    p.h,
+                );
+                let iso = fence(p_i * ir2 + p_j * jr2) + pij;
+                let txx = tau_i.x * ir2 + tau_j.x * jr2;
+                let tyy = tau_i.y * ir2 + tau_j.y * jr2;
+                let txy = tau_i.z * ir2 + tau_j.z * jr2;
+                a = a + p.mass_w * (fence2(vec2<f32>(txx * g.x + txy * g.y, txy * g.x + tyy * g.y)) - iso * g);
+            } else if is_porous(kj) {
+                let vol = p.mass_s / rho[j];
+                drag = drag + (vi - vel[j]) * (vol * wendland_w(r2, p));
+            }
+        }
+    }
+    return a - drag * (p.drag_w / rho_i);
+}
+
+fn soil_acc(i: u32) -> vec2<f32> {
+    let p = params;
+    let xi = pos[i];
+    let vi = vel[i];
+    let rho_i = rho[i];
+    let p_i = pressure[i];
+    let s_i = stress[i];
+    let ir2 = 1.0 / (rho_i * rho_i);
+    // Effective stress of i, sigma = -P I + S (eq. 18), as (xx, yy, xy).
+    let sig_i = vec3<f32>(s_i.x - p_i, s_i.y - p_i, s_i.z);
+    let pbar = pore_p[i];
+    let wall_limit = -p.p_apex;
+    var a = vec2<f32>(0.0);
+    var pore = vec2<f32>(0.0);
+    var drag = vec2<f32>(0.0);
+
+    let cc = cell_coords(xi, p);
+    let s2 = p.support * p.support;
+    let nx = i32(p.grid_nx);
+    let y_lo = max(cc.y - CELL_REACH, 0);
+    let y_hi = min(cc.y + CELL_REACH, i32(p.grid_ny) - 1);
+    for (var yy = y_lo; yy <= y_hi; yy = yy + 1) {
+        let row = yy * nx;
+        let c0 = u32(row + max(cc.x - CELL_REACH, 0));
+        let c1 = u32(row + min(cc.x + CELL_REACH, nx - 1));
+        let end = start[c1 + 1u];
+        for (var t = start[c0]; t < end; t = t + 1u) {
+            let j = sorted[t];
+            let d = xi - pos[j];
+            let r2 = d.x * d.x + d.y * d.y;
+            if r2 >= s2 {
+                continue;
+            }
+            let kj = kind[j];
+            let g = d * wendland_grad_factor(r2, p);
+            if kj == KIND_SOIL || is_soil_wall(kj) {
+                var rho_j: f32;
+                var sig_j: vec3<f32>;
+                if kj == KIND_SOIL {
+                    let s = stress[j];
+                    let pj = pressure[j];
+                    rho_j = rho[j];
+                    sig_j = vec3<f32>(s.x - pj, s.y - pj, s.z);
+                } else {
+                    // Mirror with the weight of the soil between, compression only.
+                    rho_j = rho_i;
+                    sig_j = vec3<f32>(
+                        min(sig_i.x, wall_limit),
+                        min(sig_i.y - p.soil_weight * d.y, wall_limit),
+                        sig_i.z,
+                    );
+                }
+                let jr2 = 1.0 / (rho_j * rho_j);
+                let dvel = vi - vel[j];
+                let pij = artificial_viscosity(
+                    dvel.x * d.x + dvel.y * d.y,
+                    r2,
+                    0.5 * (rho_i + rho_j),
+                    p.c_s,
+                    p.alpha_s,
+                    p.beta_s,
+                    p.h,
+                );
+                let sxx = fence(sig_i.x * ir2 + sig_j.x * jr2) - pij;
+                let syy = fence(sig_i.y * ir2 + sig_j.y * jr2) - pij;
+                let sxy = sig_i.z * ir2 + sig_j.z * jr2;
+                a = a + p.mass_s * vec2<f32>(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
+            }
+            if kj == KIND_WATER {
+                let vol = p.mass_w / rho[j];
+                pore = pore + g * (vol * (pressure[j] - pbar));
+                drag = drag + (vel[j] - vi) * (vol * wendland_w(r2, p));
+            } else if is_boundary(kj) {
+                // The pore pressure continued hydrostatically into the wall.
+                pore = pore + g * (p.mass_w * p.gravity * d.y);
+            }
+        }
+    }
+    return fence2(a + drag * (p.drag_s / rho_i)) - pore * (p.buoyancy_fraction / rho_i);
+}
+
+@compute @workgroup_size(WG_SIZE)
+fn momentum(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
+    if i >= params.n_particles {
+        return;
+    }
+    let gvec = vec2<f32>(0.0, -params.gravity);
+    let ki = kind[i];
+    var a = vec2<f32>(0.0);
+    if ki == KIND_WATER {
+        a = fence2(water_acc(i)) + gvec;
+    } else if ki == KIND_SOIL {
+        a = fence2(soil_acc(i)) + gvec;
+    }
+    acc_out[i] = a;
+}

@@ -1,0 +1,93 @@
+// Variable time step on the GPU, no read-back (cpu::timestep::time_step and the landing
+// rule of cpu::CpuSolver::step). Three entry points, dispatched in this order each step,
+// between the rates at y^n and the predictor:
+//   clear       (1 invocation)  maxima = 0
+//   reduce_max  (n particles)   maxima = (max |v|, max |a|) over water and soil, as the
+//                               bits of non-negative f32 (they order like u32)
+//   choose_dt   (1 invocation)  dt of the step from the maxima and the clock's limits;
+//                               advances the clock to the end of the step
+// The time advances here, once per step: after choose_dt, clock.t is t^{n+1} and clock.dt
+// the dt that the predictor and corrector of this step integrate with.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> kind: array<u32>;
+@group(0) @binding(2) var<storage, read> vel: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> acc: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> maxima: array<atomic<u32>, 2>;
+@group(0) @binding(5) var<storage, read_write> clock: Clock;
+
+var<workgroup> wg_max: array<atomic<u32>, 2>;
+
+// A large finite stand-in for "no limit" (WGSL may assume there are no infinities).
+const NO_LIMIT: f32 = 3.4028234e38;
+
+@compute @workgroup_size(1)
+fn clear() {
+    atomicStore(&maxima[0], 0u);
+    atomicStore(&maxima[1], 0u);
+}
+
+// cpu::timestep::max_speed_accel: one workgroup-level max, then one global atomicMax per
+// workgroup and quantity.
+@compute @workgroup_size(WG_SIZE)
+fn reduce_max(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    if lid == 0u {
+        atomicStore(&wg_max[0], 0u);
+        atomicStore(&wg_max[1], 0u);
+    }
+    workgroupBarrier();
+    let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
+    if i < params.n_particles && kind[i] <= KIND_SOIL {
+        atomicMax(&wg_max[0], bitcast<u32>(length(vel[i])));
+        atomicMax(&wg_max[1], bitcast<u32>(length(acc[i])));
+    }
+    workgroupBarrier();
+    if lid == 0u {
+        atomicMax(&maxima[0], atomicLoad(&wg_max[0]));
+        atomicMax(&maxima[1], atomicLoad(&wg_max[1]));
+    }
+}
+
+// cpu::timestep::time_step, then the landing rule: a step that would pass the target is
+// shortened to the remaining time and the clock lands on the target exactly; at or past the
+// target dt = 0 and nothing changes.
+@compute @workgroup_size(1)
+fn choose_dt() {
+    let vmax = bitcast<f32>(atomicLoad(&maxima[0]));
+    let amax = bitcast<f32>(atomicLoad(&maxima[1]));
+    var c = clock;
+    var dt_limit = c.dt_const;
+    let cv = c.c_max + vmax;
+    if cv > 0.0 {
+        dt_limit = min(params.cfl * params.h / cv, dt_limit);
+    }
+    if amax > 0.0 {
+        dt_limit = min(0.25 * sqrt(params.h / amax), dt_limit);
+    }
+    let t = vec2<f32>(c.t_hi, c.t_lo);
+    let tgt = vec2<f32>(c.target_hi, c.target_lo);
+    let remaining = ds_sub_to_f32(tgt, t, c.zero);
+    if remaining <= 0.0 {
+        c.dt = 0.0;
+    } else {
+        if remaining < dt_limit {
+            c.dt = remaining;
+            c.t_hi = c.target_hi;
+            c.t_lo = c.target_lo;
+        } else {
+            c.dt = dt_limit;
+            let tn = ds_add_f32(t, dt_limit, c.zero);
+            c.t_hi = tn.x;
+            c.t_lo = tn.y;
+        }
+        c.dt_min = min(c.dt_min, c.dt);
+        c.dt_max = max(c.dt_max, c.dt);
+        c.dt_last = c.dt;
+        c.steps = c.steps + 1u;
+    }
+    clock = c;
+}

@@ -1,0 +1,109 @@
+//! Predictor-corrector integration with the equations of state and the Mohr-Coulomb return
+//! in the same pass (shaders/integrate.wgsl), the GPU twin of `cpu::integrate::integrate`
+//! followed by `cpu::integrate::eos_all`. Reads y^n (`start`) and the rates, writes `out`
+//! (another `GpuParticles`: ping-pong); dt comes from the clock (`timestep::Clock`, bound
+//! as a uniform). Every particle's out fields are written: walls, pile and held soil (and
+//! every particle when dt = 0) are copied from `start`.
+
+use super::buffers::{GpuParticles, GpuRates};
+use super::grid::params_uniform_size;
+use super::shader::{self, compose};
+use super::timestep::clock_size;
+use super::util::{
+    bind_group, compute_pipeline, dispatch_items, shader_module, storage_entry, uniform_entry,
+    uniform_init,
+};
+pub use crate::cpu::integrate::Stage;
+
+/// The WGSL `Stage` uniform: 0 predictor, 1 corrector.
+fn stage_code(stage: Stage) -> [u32; 4] {
+    match stage {
+        Stage::Predictor => [0, 0, 0, 0],
+        Stage::Corrector => [1, 0, 0, 0],
+    }
+}
+
+/// Bindings: 0 params, 1 stage, 2 clock (uniforms); start 3 pos, 4 vel, 5 rho, 6 pressure,
+/// 7 stress, 8 kind; rates 9 drho, 10 dstress, 11 acc (read); out 12 pos, 13 vel, 14 rho,
+/// 15 pressure, 16 stress (write). 14 storage buffers.
+pub struct Integrate {
+    pub wg: u32,
+    pub layout: wgpu::BindGroupLayout,
+    pub pipeline: wgpu::ComputePipeline,
+    /// Stage uniforms, [predictor, corrector].
+    pub stages: [wgpu::Buffer; 2],
+}
+
+/// Storage buffers the pass binds (the most of any pass).
+pub const INTEGRATE_STORAGE_BUFFERS: u32 = 14;
+
+impl Integrate {
+    pub fn new(device: &wgpu::Device, wg: u32) -> Integrate {
+        let module = shader_module(device, "integrate", compose(shader::INTEGRATE, wg));
+        let mut entries = vec![
+            uniform_entry(0, params_uniform_size()),
+            uniform_entry(1, 16),
+            uniform_entry(2, clock_size()),
+        ];
+        entries.extend((3..=11).map(|b| storage_entry(b, true)));
+        entries.extend((12..=16).map(|b| storage_entry(b, false)));
+        let (layout, pipeline) = compute_pipeline(device, &module, "integrate", &entries);
+        let stages = [
+            uniform_init(device, "stage predictor", &stage_code(Stage::Predictor)),
+            uniform_init(device, "stage corrector", &stage_code(Stage::Corrector)),
+        ];
+        Integrate {
+            wg,
+            layout,
+            pipeline,
+            stages,
+        }
+    }
+
+    /// One bind group per stage and ping-pong direction: `start` (y^n) and `rates` in,
+    /// `out` written; `clock` is the `Clock::buffer` that `TimeStep` advances.
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        stage: Stage,
+        clock: &wgpu::Buffer,
+        start: &GpuParticles,
+        rates: &GpuRates,
+        out: &GpuParticles,
+    ) -> wgpu::BindGroup {
+        let stage_buf = match stage {
+            Stage::Predictor => &self.stages[0],
+            Stage::Corrector => &self.stages[1],
+        };
+        bind_group(
+            device,
+            "integrate",
+            &self.layout,
+            &[
+                (0, &start.params),
+                (1, stage_buf),
+                (2, clock),
+                (3, &start.pos),
+                (4, &start.vel),
+                (5, &start.rho),
+                (6, &start.pressure),
+                (7, &start.stress),
+                (8, &start.kind),
+                (9, &rates.drho),
+                (10, &rates.dstress),
+                (11, &rates.acc),
+                (12, &out.pos),
+                (13, &out.vel),
+                (14, &out.rho),
+                (15, &out.pressure),
+                (16, &out.stress),
+            ],
+        )
+    }
+
+    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, bg: &wgpu::BindGroup, n: u32) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bg, &[]);
+        dispatch_items(pass, n, self.wg);
+    }
+}

@@ -1,0 +1,281 @@
+//! The step schedule on the GPU: the same passes in the same order as `cpu::CpuSolver::step`,
+//! with the whole state kept on the device.
+//!
+//! Two particle sets ping-pong: with y^n in set k and o = 1 - k, one step records
+//!   grid(k) | density(k) stress(k) momentum(k) timestep(k) integrate(Predictor, k -> o)
+//!   grid(o) | density(o) stress(o) momentum(o) integrate(Corrector, k -> o)
+//! and y^{n+1} is in set o. Every bind group is built once. Steps are recorded in batches
+//! into one command encoder; between batches only the 48-byte clock is read back, and the
+//! particle state only when the run loop asks for it (output times), through reused staging
+//! buffers. The non-finite / left-the-tank check runs on each read-back state.
+//!
+//! Particles are not reordered on the GPU (the CPU reorders them into cell order every 50
+//! steps for cache locality), so GPU index = particle id.
+
+use super::buffers::{GpuParticles, GpuRates};
+use super::context::{ContextOptions, GpuContext, GpuError, Requirements};
+use super::density::DensityStrainRate;
+use super::grid::{GpuGrid, GridPasses};
+use super::integrate::{Integrate, Stage};
+use super::momentum::Momentum;
+use super::shader::WG_PARTICLES;
+use super::stress::StressRate;
+use super::timestep::{Clock, TimeStep};
+use super::util::Readback;
+use crate::cpu::{check_state, timestep::phases, StepError};
+use crate::output::Adapter;
+use crate::physics::Params;
+use crate::sim::Solver;
+use crate::state::State;
+
+/// Most steps recorded into one command buffer.
+pub const MAX_BATCH: u64 = 64;
+
+struct Passes {
+    grid: GridPasses,
+    density: DensityStrainRate,
+    stress: StressRate,
+    momentum: Momentum,
+    timestep: TimeStep,
+    integrate: Integrate,
+}
+
+/// Bind groups of the rates computed from set k.
+struct RateGroups {
+    density: wgpu::BindGroup,
+    stress: wgpu::BindGroup,
+    momentum: wgpu::BindGroup,
+    timestep: wgpu::BindGroup,
+}
+
+pub struct GpuSolver {
+    pub ctx: GpuContext,
+    pub params: Params,
+    n: u32,
+    passes: Passes,
+    sets: [GpuParticles; 2],
+    grids: [GpuGrid; 2],
+    rates: GpuRates,
+    clock_buf: wgpu::Buffer,
+    rate_groups: [RateGroups; 2],
+    /// integrate bind groups [k][stage]: start = set k, out = set 1 - k.
+    integrate_groups: [[wgpu::BindGroup; 2]; 2],
+    /// The set holding y^n.
+    current: usize,
+    clock: Clock,
+    /// The f64 landing time last asked for.
+    target: f64,
+    readback: Readback,
+    /// Host copy of the state; `kind`, `id`, `pos0` never change on the GPU.
+    host: State,
+    host_fresh: bool,
+}
+
+impl GpuSolver {
+    /// Build on the adapter `opts` selects; refuse a case larger than the adapter holds.
+    pub fn new(mut opts: ContextOptions, params: Params, state: State) -> Result<GpuSolver, GpuError> {
+        opts.requirements = Requirements {
+            particles: state.len(),
+            cells: (params.grid_nx * params.grid_ny) as usize + 1,
+        };
+        let ctx = GpuContext::new(&opts)?;
+        let device = &ctx.device;
+        let wg = WG_PARTICLES;
+        let passes = Passes {
+            grid: GridPasses::new(device),
+            density: DensityStrainRate::new(device, wg),
+            stress: StressRate::new(device, wg),
+            momentum: Momentum::new(device, wg),
+            timestep: TimeStep::new(device, wg),
+            integrate: Integrate::new(device, wg),
+        };
+        let sets = [
+            GpuParticles::upload(device, &params, &state),
+            GpuParticles::upload(device, &params, &state),
+        ];
+        let grids = [
+            GpuGrid::new(device, &passes.grid, &params, &sets[0].params, &sets[0].pos),
+            GpuGrid::new(device, &passes.grid, &params, &sets[1].params, &sets[1].pos),
+        ];
+        let n = state.len() as u32;
+        let rates = GpuRates::new(device, n);
+        let clock = Clock::new(&params, phases(&state));
+        let clock_buf = clock.buffer(device);
+        let rate_groups = [0, 1].map(|k| RateGroups {
+            density: passes.density.bind(device, &sets[k], &grids[k], &rates),
+            stress: passes.stress.bind(device, &sets[k], &rates),
+            momentum: passes.momentum.bind(device, &sets[k], &grids[k], &rates),
+            timestep: passes.timestep.bind(device, &sets[k], &rates, &clock_buf),
+        });
+        let integrate_groups = [0, 1].map(|k| {
+            [Stage::Predictor, Stage::Corrector].map(|stage| {
+                passes
+                    .integrate
+                    .bind(device, stage, &clock_buf, &sets[k], &rates, &sets[1 - k])
+            })
+        });
+        let readback = Readback::new(device, n as u64 * 16);
+        Ok(GpuSolver {
+            params,
+            n,
+            passes,
+            sets,
+            grids,
+            rates,
+            clock_buf,
+            rate_groups,
+            integrate_groups,
+            current: 0,
+            clock,
+            target: 0.0,
+            readback,
+            host: state,
+            host_fresh: true,
+            ctx,
+        })
+    }
+
+    /// Record the rates of set k: density + strain rate, stress rate, momentum.
+    fn record_rates(&self, pass: &mut wgpu::ComputePass<'_>, k: usize) {
+        let g = &self.rate_groups[k];
+        self.passes.density.encode(pass, &g.density, self.n);
+        self.passes.stress.encode(pass, &g.stress, self.n);
+        self.passes.momentum.encode(pass, &g.momentum, self.n);
+    }
+
+    /// Record one whole step with y^n in set k.
+    fn record_step(&self, encoder: &mut wgpu::CommandEncoder, k: usize) {
+        let o = 1 - k;
+        self.grids[k].encode(&self.passes.grid, encoder);
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("predictor"),
+                timestamp_writes: None,
+            });
+            self.record_rates(&mut pass, k);
+            self.passes
+                .timestep
+                .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
+            self.passes
+                .integrate
+                .encode(&mut pass, &self.integrate_groups[k][0], self.n);
+        }
+        self.grids[o].encode(&self.passes.grid, encoder);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("corrector"),
+            timestamp_writes: None,
+        });
+        self.record_rates(&mut pass, o);
+        self.passes
+            .integrate
+            .encode(&mut pass, &self.integrate_groups[k][1], self.n);
+    }
+
+    /// Record and submit `count` steps (the clock stops them at its target), then read the
+    /// clock back.
+    fn run_batch(&mut self, count: u64) {
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
+        for _ in 0..count {
+            self.record_step(&mut encoder, self.current);
+            self.current = 1 - self.current;
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        self.clock = Clock::read(&self.ctx.device, &self.ctx.queue, &mut self.readback, &self.clock_buf);
+        self.host_fresh = false;
+    }
+
+    /// Read the current state back into the host copy.
+    fn read_state(&mut self) {
+        if self.host_fresh {
+            return;
+        }
+        let (dev, q) = (&self.ctx.device, &self.ctx.queue);
+        let set = &self.sets[self.current];
+        let n = self.n as usize;
+        let rb = &mut self.readback;
+        self.host.pos = rb.read(dev, q, &set.pos, n);
+        self.host.vel = rb.read(dev, q, &set.vel, n);
+        self.host.rho = rb.read(dev, q, &set.rho, n);
+        self.host.pressure = rb.read(dev, q, &set.pressure, n);
+        self.host.stress = rb.read(dev, q, &set.stress, n);
+        self.host_fresh = true;
+    }
+
+    /// The rates buffers (tests).
+    pub fn rates(&self) -> &GpuRates {
+        &self.rates
+    }
+}
+
+impl Solver for GpuSolver {
+    fn advance(&mut self, target: f64, max_steps: u64) -> Result<(), StepError> {
+        Clock::write_target(&self.ctx.queue, &self.clock_buf, target);
+        self.clock.set_target(target);
+        self.target = target;
+        loop {
+            let t = self.time();
+            let steps = self.clock.steps as u64;
+            if t >= target || steps >= max_steps {
+                break;
+            }
+            // Enough steps to reach the target at the last dt (the clock turns the surplus
+            // into dt = 0 no-ops), at most MAX_BATCH and no more than the step budget.
+            let last = self.clock.dt_last;
+            let guess = if last > 0.0 && target.is_finite() {
+                ((target - t) / last as f64).ceil() as u64
+            } else {
+                MAX_BATCH
+            };
+            let before = self.clock.steps;
+            self.run_batch(guess.clamp(1, MAX_BATCH).min(max_steps - steps));
+            if self.clock.steps == before {
+                break; // the clock refused to move (target reached in f32 terms)
+            }
+        }
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        // The clock lands on its target as a double-single pair, which can differ from the
+        // f64 target in the last bits: report the target itself once it is reached.
+        let (t, target) = (self.clock.time(), self.clock.target());
+        if target.is_finite() && (t - target).abs() <= 1e-13 * target.abs().max(1.0) {
+            self.target
+        } else {
+            t
+        }
+    }
+
+    fn steps(&self) -> u64 {
+        self.clock.steps as u64
+    }
+
+    fn dt_stats(&self) -> (f64, f64, f64) {
+        let (lo, hi) = self.clock.dt_range();
+        (lo as f64, hi as f64, self.clock.dt_last as f64)
+    }
+
+    fn state(&mut self) -> &State {
+        self.read_state();
+        &self.host
+    }
+
+    fn check(&mut self) -> Result<(), StepError> {
+        self.read_state();
+        check_state(&self.host, &self.params, self.steps(), self.time())
+    }
+
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn adapter(&self) -> Adapter {
+        Adapter {
+            name: self.ctx.summary.name.clone(),
+            backend: self.ctx.summary.backend.clone(),
+        }
+    }
+}
