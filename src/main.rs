@@ -103,6 +103,26 @@ enum Cmd {
         #[arg(long)]
         adapter: Option<String>,
     },
+    /// Particle-steps/s of the GPU and CPU paths on the same case and resolutions.
+    Bench {
+        /// Case file.
+        #[arg(long, default_value = "cases/kodaka2001.toml")]
+        case: PathBuf,
+        /// Particle spacings [m] (default: the case's).
+        #[arg(long, num_args = 1.., value_delimiter = ',')]
+        dx: Vec<f64>,
+        /// Timed steps per run (after the warm-up).
+        #[arg(long, default_value_t = 100)]
+        steps: u64,
+        /// Backends, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "gpu,cpu")]
+        backend: Vec<Backend>,
+        #[command(flatten)]
+        gpu: GpuArgs,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Run a case and write summary.json and series.csv into --out.
     Run {
         #[command(flatten)]
@@ -193,6 +213,76 @@ fn print_check(c: &CaseFile, path: &Path) {
     );
 }
 
+fn bench(
+    case_path: &Path,
+    dxs: &[f64],
+    steps: u64,
+    backends: &[Backend],
+    gpu: &GpuArgs,
+    json: Option<&Path>,
+) -> ExitCode {
+    let base = match case::load_validated(case_path) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if steps == 0 {
+        eprintln!("error: `--steps` = 0: must be at least 1");
+        return ExitCode::from(2);
+    }
+    let dxs = if dxs.is_empty() {
+        vec![base.resolution.dx]
+    } else {
+        dxs.to_vec()
+    };
+    let mut results = Vec::new();
+    for &dx in &dxs {
+        let c = match seepsph::bench::case_at(&base, dx) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        for &b in backends {
+            let setup = sim::setup(&c);
+            let n = setup.state.len();
+            let mut solver = match make_solver(b, gpu, setup.params, setup.state) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            match seepsph::bench::measure(solver.as_mut(), dx, n, steps) {
+                Ok(r) => {
+                    eprintln!(
+                        "{} dx = {dx}: {:.4e} particle-steps/s",
+                        r.backend, r.particle_steps_per_s
+                    );
+                    results.push(r)
+                }
+                Err(e) => {
+                    eprintln!("error: bench run failed: {e}");
+                    return ExitCode::from(1);
+                }
+            }
+        }
+    }
+    print!("{}", seepsph::bench::table(&results));
+    if let Some(path) = json {
+        let v = serde_json::json!({ "case": base.name, "results": results });
+        let text = serde_json::to_string_pretty(&v).expect("results serialise");
+        if let Err(e) = seepsph::output::write_atomic(path, text.as_bytes()) {
+            eprintln!("error: writing {}: {e}", path.display());
+            return ExitCode::from(1);
+        }
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
@@ -229,6 +319,14 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Bench {
+            case: case_path,
+            dx,
+            steps,
+            backend,
+            gpu,
+            json,
+        } => bench(&case_path, &dx, steps, &backend, &gpu, json.as_deref()),
         Cmd::Check { args } => match load_case(&args, None) {
             Ok(c) => {
                 print_check(&c, &args.case);
