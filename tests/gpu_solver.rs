@@ -1,0 +1,486 @@
+//! The whole GPU step schedule (`GpuSolver`) against the CPU reference (`CpuSolver`) through
+//! `seepsph::sim::Solver`: one step field by field, 200 steps in aggregate (mass, kinetic
+//! energy, positions, time), bit-determinism of GPU runs (library and `seepsph run`),
+//! landing on output times, and the command line's adapter choice and CPU fallback.
+//! Needs a wgpu adapter: without one every test fails with a message naming
+//! mesa-vulkan-drivers. Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe); set
+//! XDG_RUNTIME_DIR=/tmp in a container.
+//!
+//! States are compared by particle id (`State::by_id`): the CPU reorders its particles into
+//! cell order every 50 steps, the GPU never does (its index is the id).
+
+use seepsph::case;
+use seepsph::cpu::CpuSolver;
+use seepsph::gpu::solver::GpuSolver;
+use seepsph::gpu::{ContextOptions, GpuContext};
+use seepsph::physics::{Params, KIND_NAMES, KIND_SOIL, KIND_WATER};
+use seepsph::sim::{self, Solver};
+use seepsph::state::State;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::Instant;
+
+const INF: f64 = f64::INFINITY;
+
+fn case_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(name)
+}
+
+/// Parameters and initial particles of a case at its default dx.
+fn setup(name: &str) -> (Params, State, f64) {
+    let c = case::load_validated(&case_path(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let s = sim::setup(&c);
+    (s.params, s.state, c.resolution.dx)
+}
+
+fn gpu_solver(params: Params, state: State) -> GpuSolver {
+    match GpuSolver::new(ContextOptions::default(), params, state) {
+        Ok(s) => {
+            eprintln!("adapter: {}", s.ctx.summary);
+            s
+        }
+        Err(e) => panic!("GPU test needs an adapter: {e}"),
+    }
+}
+
+/// Both solvers from the same initial state of a case.
+fn both(name: &str) -> (CpuSolver, GpuSolver, Params, f64) {
+    let (params, state, dx) = setup(name);
+    let cpu = CpuSolver::new(params, state.clone());
+    let gpu = gpu_solver(params, state);
+    (cpu, gpu, params, dx)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+}
+
+/// Worst |gpu - cpu| over particles and components of one field, relative to the field's
+/// scale (max |cpu| over particles and components); fails above 1e-5 with the worst index.
+fn check_field<const N: usize>(
+    case: &str,
+    what: &str,
+    gpu: &[[f32; N]],
+    cpu: &[[f32; N]],
+    st: &State,
+) {
+    assert_eq!(gpu.len(), cpu.len(), "{case} {what}: lengths");
+    let scale = cpu
+        .iter()
+        .flat_map(|v| v.iter())
+        .fold(0.0f32, |m, x| m.max(x.abs())) as f64;
+    let (mut worst, mut wi) = (0.0f64, 0usize);
+    for i in 0..cpu.len() {
+        for c in 0..N {
+            let d = (gpu[i][c] as f64 - cpu[i][c] as f64).abs();
+            // NaN compares false: count it as the worst.
+            if d > worst || d.is_nan() {
+                worst = if d.is_nan() { INF } else { d };
+                wi = i;
+            }
+        }
+    }
+    let r = if scale > 0.0 { worst / scale } else { worst };
+    eprintln!("{case} {what}: scale {scale:.4e}, worst {worst:.3e} = {r:.2e} of scale at id {wi}");
+    assert!(
+        r <= 1e-5,
+        "{case} {what}: particle id {wi} ({}) gpu {:?} vs cpu {:?}: |diff| {worst:.4e} = \
+         {r:.3e} of the field's scale {scale:.4e} (limit 1e-5)",
+        KIND_NAMES[st.kind[wi] as usize],
+        gpu[wi],
+        cpu[wi]
+    );
+}
+
+fn v2(v: &[glam::Vec2]) -> Vec<[f32; 2]> {
+    v.iter().map(|p| [p.x, p.y]).collect()
+}
+
+fn s1(v: &[f32]) -> Vec<[f32; 1]> {
+    v.iter().map(|&x| [x]).collect()
+}
+
+fn one_step(name: &str) {
+    let (mut cpu, mut gpu, _, _) = both(name);
+    let t0 = Instant::now();
+    cpu.advance(INF, 1).unwrap();
+    let tc = t0.elapsed();
+    gpu.advance(INF, 1).unwrap();
+    eprintln!(
+        "{name}: one step, cpu {tc:.2?}, gpu {:.2?}",
+        t0.elapsed() - tc
+    );
+    assert_eq!(cpu.steps(), 1, "{name}: cpu steps");
+    assert_eq!(gpu.steps(), cpu.steps(), "{name}: steps");
+    assert!(
+        rel(gpu.time(), cpu.time()) <= 1e-12,
+        "{name}: gpu time {:e} vs cpu {:e}",
+        gpu.time(),
+        cpu.time()
+    );
+    let c = cpu.state().by_id();
+    let g = gpu.state().by_id();
+    assert_eq!(g.id, c.id, "{name}: ids");
+    assert_eq!(g.kind, c.kind, "{name}: kinds by id");
+    check_field(name, "pos", &v2(&g.pos), &v2(&c.pos), &c);
+    check_field(name, "vel", &v2(&g.vel), &v2(&c.vel), &c);
+    check_field(name, "rho", &s1(&g.rho), &s1(&c.rho), &c);
+    check_field(name, "pressure", &s1(&g.pressure), &s1(&c.pressure), &c);
+    check_field(name, "stress", &g.stress, &c.stress, &c);
+}
+
+#[test]
+fn one_step_matches_cpu_dam_break() {
+    one_step("dam_break.toml");
+}
+
+#[test]
+fn one_step_matches_cpu_kodaka() {
+    one_step("kodaka2001.toml");
+}
+
+/// (count, mass, kinetic energy) of water and soil.
+fn phase_sums(st: &State, p: &Params) -> [(usize, f64, f64); 2] {
+    let mut out = [(0usize, 0.0f64, 0.0f64); 2];
+    for i in 0..st.len() {
+        let (k, m) = match st.kind[i] {
+            KIND_WATER => (0, p.mass_w as f64),
+            KIND_SOIL => (1, p.mass_s as f64),
+            _ => continue,
+        };
+        out[k].0 += 1;
+        out[k].1 += m;
+        out[k].2 += 0.5 * m * st.vel[i].length_squared() as f64;
+    }
+    out
+}
+
+fn many_steps(name: &str, steps: u64) {
+    let (mut cpu, mut gpu, params, dx) = both(name);
+    let t0 = Instant::now();
+    cpu.advance(INF, steps).unwrap();
+    let tc = t0.elapsed();
+    gpu.advance(INF, steps).unwrap();
+    eprintln!(
+        "{name}: {steps} steps, cpu {tc:.2?}, gpu {:.2?}",
+        t0.elapsed() - tc
+    );
+    gpu.check()
+        .unwrap_or_else(|e| panic!("{name}: gpu state: {e}"));
+    assert_eq!(cpu.steps(), steps, "{name}: cpu steps");
+    assert_eq!(gpu.steps(), cpu.steps(), "{name}: steps");
+    let (tc, tg) = (cpu.time(), gpu.time());
+    eprintln!(
+        "{name}: t cpu {tc:.9e}, gpu {tg:.9e}, rel {:.2e}",
+        rel(tg, tc)
+    );
+    assert!(
+        rel(tg, tc) <= 1e-3,
+        "{name}: time after {steps} steps: gpu {tg:e} vs cpu {tc:e}"
+    );
+    let c = cpu.state().by_id();
+    let g = gpu.state().by_id();
+    assert_eq!(g.kind, c.kind, "{name}: kinds by id");
+    let (sc, sg) = (phase_sums(&c, &params), phase_sums(&g, &params));
+    for (ph, (a, b)) in ["water", "soil"].iter().zip(sc.iter().zip(sg.iter())) {
+        eprintln!(
+            "{name} {ph}: n {} / {}, mass {:.6e} / {:.6e}, ke cpu {:.6e} gpu {:.6e} (rel {:.2e})",
+            a.0,
+            b.0,
+            a.1,
+            b.1,
+            a.2,
+            b.2,
+            rel(a.2, b.2)
+        );
+        assert_eq!(a.0, b.0, "{name} {ph}: particle count");
+        assert_eq!(a.1, b.1, "{name} {ph}: total mass");
+        if a.0 > 0 {
+            assert!(
+                rel(a.2, b.2) <= 0.01 || (a.2 == 0.0 && b.2 == 0.0),
+                "{name} {ph}: kinetic energy gpu {:e} vs cpu {:e} (rel {:.3e}, limit 1%)",
+                b.2,
+                a.2,
+                rel(a.2, b.2)
+            );
+        }
+    }
+    let (mut sum, mut n, mut worst, mut wi) = (0.0f64, 0usize, 0.0f64, 0usize);
+    for i in 0..c.len() {
+        if c.kind[i] != KIND_WATER && c.kind[i] != KIND_SOIL {
+            continue;
+        }
+        let d2 = (g.pos[i] - c.pos[i]).length_squared() as f64;
+        sum += d2;
+        n += 1;
+        if d2 > worst {
+            worst = d2;
+            wi = i;
+        }
+    }
+    let rms = (sum / n.max(1) as f64).sqrt();
+    eprintln!(
+        "{name}: rms position difference {rms:.3e} m = {:.2e} dx (worst {:.3e} m at id {wi})",
+        rms / dx,
+        worst.sqrt()
+    );
+    assert!(
+        rms < 0.01 * dx,
+        "{name}: rms position difference after {steps} steps {rms:.4e} m >= 1% of dx = {dx} \
+         (worst id {wi}: gpu {:?} cpu {:?})",
+        g.pos[wi],
+        c.pos[wi]
+    );
+}
+
+#[test]
+fn two_hundred_steps_dam_break() {
+    many_steps("dam_break.toml", 200);
+}
+
+#[test]
+fn two_hundred_steps_kodaka() {
+    many_steps("kodaka2001.toml", 200);
+}
+
+fn bits2(v: &[glam::Vec2]) -> Vec<[u32; 2]> {
+    v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
+}
+
+fn first_diff<T: PartialEq>(a: &[T], b: &[T]) -> Option<usize> {
+    if a.len() != b.len() {
+        return Some(a.len().min(b.len()));
+    }
+    a.iter().zip(b).position(|(x, y)| x != y)
+}
+
+#[test]
+fn gpu_runs_are_bit_identical() {
+    let name = "dam_break.toml";
+    let (params, state, _) = setup(name);
+    let run = || {
+        let mut g = gpu_solver(params, state.clone());
+        g.advance(INF, 100).unwrap();
+        assert_eq!(g.steps(), 100);
+        (g.time(), g.state().clone())
+    };
+    let (ta, a) = run();
+    let (tb, b) = run();
+    assert_eq!(ta.to_bits(), tb.to_bits(), "time: {ta:e} vs {tb:e}");
+    let fields: [(&str, Option<usize>); 4] = [
+        ("pos", first_diff(&bits2(&a.pos), &bits2(&b.pos))),
+        ("vel", first_diff(&bits2(&a.vel), &bits2(&b.vel))),
+        (
+            "rho",
+            first_diff(
+                &a.rho.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                &b.rho.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            ),
+        ),
+        (
+            "stress",
+            first_diff(
+                &a.stress
+                    .iter()
+                    .map(|s| s.map(f32::to_bits))
+                    .collect::<Vec<_>>(),
+                &b.stress
+                    .iter()
+                    .map(|s| s.map(f32::to_bits))
+                    .collect::<Vec<_>>(),
+            ),
+        ),
+    ];
+    for (what, d) in fields {
+        assert!(
+            d.is_none(),
+            "{name}: two GPU runs differ in {what} at index {d:?}"
+        );
+    }
+}
+
+fn seepsph(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_seepsph"));
+    c.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("seepsph runs")
+}
+
+fn describe(o: &Output) -> String {
+    format!(
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let p = dir.join("summary.json");
+    let s = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&s).unwrap_or_else(|e| panic!("{}: not JSON: {e}\n{s}", p.display()))
+}
+
+#[test]
+fn cli_gpu_runs_are_byte_identical() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut series = Vec::new();
+    for k in 0..2 {
+        let out = tmp.path().join(format!("run{k}"));
+        let o = seepsph(
+            &[
+                "run",
+                "cases/dam_break.toml",
+                "--backend",
+                "gpu",
+                "--t-end",
+                "0.02",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "seepsph run --backend gpu: {}",
+            describe(&o)
+        );
+        let s = summary(&out);
+        assert_eq!(s["backend"], "gpu", "summary backend: {s:#}");
+        let name = s["adapter"]["name"].as_str().unwrap_or("");
+        let backend = s["adapter"]["backend"].as_str().unwrap_or("");
+        assert!(!name.is_empty(), "summary adapter name empty: {s:#}");
+        assert!(!backend.is_empty(), "summary adapter backend empty: {s:#}");
+        assert_eq!(s["t_end"].as_f64(), Some(0.02), "summary t_end: {s:#}");
+        series.push(std::fs::read(out.join("series.csv")).unwrap());
+    }
+    assert!(!series[0].is_empty());
+    if series[0] != series[1] {
+        let (a, b) = (
+            String::from_utf8_lossy(&series[0]).to_string(),
+            String::from_utf8_lossy(&series[1]).to_string(),
+        );
+        let line = a
+            .lines()
+            .zip(b.lines())
+            .position(|(x, y)| x != y)
+            .unwrap_or(a.lines().count().min(b.lines().count()));
+        panic!(
+            "two GPU runs wrote different series.csv, first at line {}:\n{}\n{}",
+            line + 1,
+            a.lines().nth(line).unwrap_or("<none>"),
+            b.lines().nth(line).unwrap_or("<none>")
+        );
+    }
+}
+
+#[test]
+fn gpu_lands_on_output_times() {
+    let (params, state, _) = setup("dam_break.toml");
+    let mut cpu = CpuSolver::new(params, state.clone());
+    let mut g = gpu_solver(params, state);
+    g.advance(0.013, u64::MAX).unwrap();
+    assert_eq!(g.time(), 0.013, "advance(0.013) landed at {:e}", g.time());
+    let n = g.steps();
+    assert!(n > 0);
+    // The surplus steps of a batch (dt = 0 no-ops past the target) are not counted.
+    cpu.advance(0.013, u64::MAX).unwrap();
+    assert_eq!(cpu.time(), 0.013);
+    assert_eq!(
+        n,
+        cpu.steps(),
+        "steps to 0.013: gpu {n}, cpu {}",
+        cpu.steps()
+    );
+    g.advance(0.013, u64::MAX).unwrap();
+    assert_eq!(g.steps(), n, "a second advance(0.013) took steps");
+    assert_eq!(g.time(), 0.013);
+    g.advance(0.02, u64::MAX).unwrap();
+    assert!(g.steps() > n, "advance(0.02) after 0.013 took no step");
+    assert_eq!(g.time(), 0.02, "advance(0.02) landed at {:e}", g.time());
+    cpu.advance(0.02, u64::MAX).unwrap();
+    assert_eq!(g.steps(), cpu.steps(), "steps to 0.02");
+    g.check().unwrap();
+}
+
+#[test]
+fn cli_unknown_adapter_lists_adapters() {
+    // The adapter the library picks by default must appear in the listing.
+    let ctx = GpuContext::new(&ContextOptions::default())
+        .unwrap_or_else(|e| panic!("GPU test needs an adapter: {e}"));
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = seepsph(
+        &[
+            "run",
+            "cases/dam_break.toml",
+            "--backend",
+            "gpu",
+            "--adapter",
+            "nonexistent-xyz",
+            "--steps",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{}", describe(&o));
+    assert!(
+        err.contains("nonexistent-xyz") && err.contains("adapters"),
+        "stderr does not name the selector and the adapters: {}",
+        describe(&o)
+    );
+    assert!(
+        err.contains(&ctx.summary.name),
+        "stderr does not list adapter {:?}: {}",
+        ctx.summary.name,
+        describe(&o)
+    );
+    assert!(
+        !out.join("summary.json").exists(),
+        "a refused run wrote a summary"
+    );
+}
+
+#[test]
+fn cli_auto_falls_back_to_cpu() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = seepsph(
+        &[
+            "run",
+            "cases/dam_break.toml",
+            "--backend",
+            "auto",
+            "--steps",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[("WGPU_BACKEND", "metal")],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let notices: Vec<&str> = err.lines().filter(|l| l.starts_with("notice:")).collect();
+    assert_eq!(
+        notices.len(),
+        1,
+        "one notice line expected: {}",
+        describe(&o)
+    );
+    assert!(
+        notices[0].contains("CPU"),
+        "the notice does not say it runs on the CPU: {}",
+        notices[0]
+    );
+    let s = summary(&out);
+    assert_eq!(s["backend"], "cpu", "summary: {s:#}");
+    assert_eq!(s["steps"].as_u64(), Some(2), "summary: {s:#}");
+}
