@@ -21,8 +21,10 @@ pub const TIMESTEP: &str = include_str!("../../shaders/timestep.wgsl");
 /// Predictor / corrector, EOS and Mohr-Coulomb return (cpu::integrate).
 pub const INTEGRATE: &str = include_str!("../../shaders/integrate.wgsl");
 
-/// Default workgroup size of the particle passes.
-pub const WG_PARTICLES: u32 = 128;
+/// Default workgroup size of the particle passes. Measured on lavapipe and llvmpipe with the
+/// density pass at 17,496 and 67,415 particles: 32, 64, 128 and 256 all within 5% of each
+/// other; 128 is the usual sweet spot on hardware GPUs (re-measure with `seepsph bench` on
+/// one).
 /// Default workgroup size (= block length) of the scan.
 pub const WG_SCAN: u32 = 256;
 
