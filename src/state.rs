@@ -1,6 +1,6 @@
 //! The particle state, structure of arrays, as the GPU will hold it. Backend-agnostic.
 
-use crate::physics::{KIND_NAMES, KIND_SOIL};
+
 use glam::Vec2;
 
 /// Integrated and derived fields of every particle. `rho` is the density of the particle's
@@ -76,15 +76,5 @@ impl State {
             c[k as usize] += 1;
         }
         c
-    }
-
-    /// Counts keyed by kind name, for reports.
-    pub fn counts_named(&self) -> Vec<(&'static str, usize)> {
-        let c = self.counts();
-        KIND_NAMES.iter().copied().zip(c).collect()
-    }
-
-    pub fn n_moving(&self) -> usize {
-        self.kind.iter().filter(|&&k| k <= KIND_SOIL).count()
     }
 }

@@ -25,6 +25,7 @@ pub const INTEGRATE: &str = include_str!("../../shaders/integrate.wgsl");
 /// density pass at 17,496 and 67,415 particles: 32, 64, 128 and 256 all within 5% of each
 /// other; 128 is the usual sweet spot on hardware GPUs (re-measure with `seepsph bench` on
 /// one).
+pub const WG_PARTICLES: u32 = 128;
 /// Default workgroup size (= block length) of the scan.
 pub const WG_SCAN: u32 = 256;
 
