@@ -233,7 +233,7 @@ fn folded_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
 // (shaders/timestep.wgsl) picks each step's dt and advances t; integrate reads dt. Time is a
 // double-single pair t = t_hi + t_lo (|t_lo| <= ulp(t_hi) / 2), about 48 significant bits.
 // The host writes target_* (where to land), dt_const and c_max; it reads t and the dt
-// statistics back. Scalars only (no implicit padding), 48 bytes; checked by
+// statistics back. Scalars only (no implicit padding), 64 bytes; checked by
 // tests/gpu_layout.rs.
 struct Clock {
     t_hi: f32,
@@ -254,6 +254,12 @@ struct Clock {
     zero: u32,
     // dt of the last step that moved (dt > 0), for the series output.
     dt_last: f32,
+    // Set to 1 by choose_dt when a speed or acceleration is not finite: the clock stops
+    // (dt = 0 from then on, the state stays as it blew up) and the host reports it.
+    fault: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // The double-single arithmetic below is exact only if the compiler evaluates it as written:

@@ -57,9 +57,19 @@ fn reduce_max(
 // target dt = 0 and nothing changes.
 @compute @workgroup_size(1)
 fn choose_dt() {
-    let vmax = bitcast<f32>(atomicLoad(&maxima[0]));
-    let amax = bitcast<f32>(atomicLoad(&maxima[1]));
+    let vbits = atomicLoad(&maxima[0]);
+    let abits = atomicLoad(&maxima[1]);
+    let vmax = bitcast<f32>(vbits);
+    let amax = bitcast<f32>(abits);
     var c = clock;
+    // A non-finite |v| or |a| has the largest bit pattern (inf 0x7f800000, NaN above): stop
+    // the clock so the state the host reads back is the one that blew up.
+    if c.fault != 0u || vbits >= 0x7f800000u || abits >= 0x7f800000u {
+        c.fault = 1u;
+        c.dt = 0.0;
+        clock = c;
+        return;
+    }
     var dt_limit = c.dt_const;
     let cv = c.c_max + vmax;
     if cv > 0.0 {

@@ -484,3 +484,19 @@ fn cli_auto_falls_back_to_cpu() {
     assert_eq!(s["backend"], "cpu", "summary: {s:#}");
     assert_eq!(s["steps"].as_u64(), Some(2), "summary: {s:#}");
 }
+
+/// A non-finite velocity stops the GPU clock at once (the dt reduction sees it) and the run
+/// fails naming the particle, instead of stepping on with garbage until the next output.
+#[test]
+fn gpu_stops_at_a_non_finite_state() {
+    let (params, mut state, _) = setup("dam_break.toml");
+    let i = state.kind.iter().position(|&k| k == KIND_WATER).unwrap() + 7;
+    state.vel[i].x = f32::NAN;
+    let id = state.id[i];
+    let mut g = gpu_solver(params, state);
+    let err = g.advance(0.05, u64::MAX).expect_err("a NaN velocity must stop the run");
+    let msg = err.to_string();
+    assert!(msg.contains(&format!("water particle {id}")), "{msg}");
+    assert!(msg.contains("non-finite"), "{msg}");
+    assert!(g.time() < 0.001, "the clock stopped at once, t = {}", g.time());
+}

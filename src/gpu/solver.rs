@@ -5,7 +5,7 @@
 //!   grid(k) | density(k) stress(k) momentum(k) timestep(k) integrate(Predictor, k -> o)
 //!   grid(o) | density(o) stress(o) momentum(o) integrate(Corrector, k -> o)
 //! and y^{n+1} is in set o. Every bind group is built once. Steps are recorded in batches
-//! into one command encoder; between batches only the 48-byte clock is read back, and the
+//! into one command encoder; between batches only the 64-byte clock is read back, and the
 //! particle state only when the run loop asks for it (output times), through reused staging
 //! buffers. The non-finite / left-the-tank check runs on each read-back state.
 //!
@@ -24,7 +24,7 @@ use super::timestep::{Clock, TimeStep};
 use super::util::Readback;
 use crate::cpu::{check_state, timestep::phases, StepError};
 use crate::output::Adapter;
-use crate::physics::Params;
+use crate::physics::{Params, KIND_NAMES};
 use crate::sim::Solver;
 use crate::state::State;
 
@@ -231,6 +231,22 @@ impl Solver for GpuSolver {
             };
             let before = self.clock.steps;
             self.run_batch(guess.clamp(1, MAX_BATCH).min(max_steps - steps));
+            if self.clock.fault != 0 {
+                // The clock stopped at the step that produced a non-finite speed or
+                // acceleration: name the particle from the state it left.
+                self.check()?;
+                let acc: Vec<glam::Vec2> =
+                    self.readback
+                        .read(&self.ctx.device, &self.ctx.queue, &self.rates.acc, self.n as usize);
+                let i = acc.iter().position(|a| !a.is_finite()).unwrap_or(0);
+                return Err(StepError::NonFinite {
+                    step: self.steps(),
+                    time: self.time(),
+                    id: self.host.id[i] as usize,
+                    kind: KIND_NAMES[self.host.kind[i] as usize],
+                    field: "acceleration",
+                });
+            }
             if self.clock.steps == before {
                 break; // the clock refused to move (target reached in f32 terms)
             }

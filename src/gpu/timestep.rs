@@ -27,7 +27,7 @@ use bytemuck::{Pod, Zeroable};
 use std::mem::offset_of;
 use wgpu::util::DeviceExt;
 
-/// Mirror of the WGSL `Clock` (shaders/common.wgsl), 48 bytes; tests/gpu_layout.rs checks
+/// Mirror of the WGSL `Clock` (shaders/common.wgsl), 64 bytes; tests/gpu_layout.rs checks
 /// size and offsets. Time t = t_hi + t_lo as a double-single pair.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
@@ -52,6 +52,11 @@ pub struct Clock {
     pub zero: u32,
     /// dt of the last step with dt > 0 (the series output reports it).
     pub dt_last: f32,
+    /// 1 once a speed or acceleration was not finite: the clock has stopped.
+    pub fault: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// (hi, lo) with hi = x rounded to f32 and lo the rest rounded to f32.
