@@ -79,4 +79,3 @@ pub fn table(results: &[BenchResult]) -> String {
     }
     out
 }
-

@@ -7,5 +7,6 @@ pub mod cpu;
 pub mod gpu;
 pub mod output;
 pub mod physics;
+pub mod render;
 pub mod sim;
 pub mod state;

@@ -3,8 +3,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use seepsph::case::{self, CaseFile, Overrides};
 use seepsph::cpu::CpuSolver;
-use seepsph::physics::{Derived, KIND_NAMES};
 use seepsph::gpu::solver::GpuSolver;
+use seepsph::physics::{Derived, KIND_NAMES};
 use seepsph::sim::{self, RunLimits, Solver};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -144,7 +144,70 @@ enum Cmd {
         /// CPU threads (default: all cores; RAYON_NUM_THREADS also works).
         #[arg(long)]
         threads: Option<usize>,
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// Write DIR/particles/particles_NNNNNN.vtu at every frame time and at the end, and
+        /// DIR/particles.pvd (ParaView).
+        #[arg(long)]
+        vtk: bool,
     },
+    /// Re-render the frames of a run from its VTK files (DIR/particles.pvd), no simulation.
+    Render {
+        /// Output folder of a run made with --vtk.
+        dir: PathBuf,
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        gpu: GpuArgs,
+        /// Folder for the frames (default DIR/frames).
+        #[arg(long)]
+        frames: Option<PathBuf>,
+        /// The animation (default DIR/failure.gif).
+        #[arg(long)]
+        gif: Option<PathBuf>,
+    },
+}
+
+/// How frames look.
+#[derive(clap::Args, Clone)]
+struct FrameArgs {
+    /// Frame width in pixels (the height follows the tank's aspect ratio).
+    #[arg(long, default_value_t = seepsph::render::DEFAULT_WIDTH)]
+    frame_width: u32,
+    /// What colours the particles.
+    #[arg(long, value_enum, default_value = "phase")]
+    color_by: seepsph::render::ColorBy,
+    /// Fixed colour range MIN,MAX for the field modes (default: `run`, the range of the first
+    /// frame whose field is not flat; `render`, the range over the whole run).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    color_range: Option<Vec<f32>>,
+}
+
+impl FrameArgs {
+    fn style(&self) -> Result<seepsph::render::Style, String> {
+        if self.frame_width < 64 {
+            return Err(format!(
+                "`--frame-width` = {}: must be at least 64",
+                self.frame_width
+            ));
+        }
+        let range = match &self.color_range {
+            None => None,
+            Some(v) if v.len() == 2 && v[0].is_finite() && v[1].is_finite() && v[1] > v[0] => {
+                Some((v[0], v[1]))
+            }
+            Some(v) => {
+                return Err(format!(
+                    "`--color-range` = {v:?}: expected MIN,MAX with MIN < MAX"
+                ))
+            }
+        };
+        Ok(seepsph::render::Style {
+            width: self.frame_width,
+            color_by: self.color_by,
+            range,
+        })
+    }
 }
 
 fn load_case(args: &CaseArgs, frame_every: Option<f64>) -> Result<CaseFile, case::CaseError> {
@@ -283,6 +346,136 @@ fn bench(
     ExitCode::SUCCESS
 }
 
+/// `seepsph render DIR`: frames and the animation from DIR/particles.pvd.
+fn render(
+    dir: &Path,
+    frame: &FrameArgs,
+    gpu: &GpuArgs,
+    frames: Option<PathBuf>,
+    gif: Option<PathBuf>,
+) -> ExitCode {
+    use seepsph::output::vtk::{read_pvd, read_vtu};
+    use seepsph::render::{fields, view_of, FrameInfo, Renderer};
+    let mut style = match frame.style() {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let pvd = dir.join("particles.pvd");
+    let entries = match read_pvd(&pvd) {
+        Ok(e) if !e.is_empty() => e,
+        Ok(_) => {
+            eprintln!("error: {} lists no files", pvd.display());
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            eprintln!(
+                "error: reading {}: {e} (run with --vtk to save particle states)",
+                pvd.display()
+            );
+            return ExitCode::from(2);
+        }
+    };
+    // The case name from summary.json, else the folder name.
+    let case = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.get("case").and_then(|c| c.as_str()).map(String::from))
+        .unwrap_or_else(|| {
+            dir.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        });
+    let mut r = match Renderer::new(&gpu.options()) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let fdir = frames.unwrap_or_else(|| dir.join("frames"));
+    if let Err(e) = std::fs::create_dir_all(&fdir) {
+        eprintln!("error: creating {}: {e}", fdir.display());
+        return ExitCode::from(1);
+    }
+    seepsph::render::output::remove_numbered(&fdir, "frame_", ".png");
+    // Field modes: the range over the whole run (all files are there), unless given.
+    if style.color_by != seepsph::render::ColorBy::Phase && style.range.is_none() {
+        let mut range: Option<(f32, f32)> = None;
+        for (_, path) in &entries {
+            let Ok((st, meta)) = read_vtu(path) else {
+                continue;
+            };
+            let values = fields::field_values(&st, style.color_by, meta.dx);
+            if let Some((lo, hi)) = fields::range_of(&values, style.color_by) {
+                range = Some(match range {
+                    None => (lo, hi),
+                    Some((a, b)) => (a.min(lo), b.max(hi)),
+                });
+            }
+        }
+        style.range = range;
+    }
+    let mut view = None;
+    let mut written = Vec::new();
+    let t0 = std::time::Instant::now();
+    for (k, (t, path)) in entries.iter().enumerate() {
+        let (st, meta) = match read_vtu(path) {
+            Ok(x) => x,
+            Err(e) => {
+                eprintln!("error: reading {}: {e}", path.display());
+                return ExitCode::from(1);
+            }
+        };
+        let dx = meta.dx;
+        let v = *view.get_or_insert_with(|| view_of(&st, dx));
+        let values = if style.color_by == seepsph::render::ColorBy::Phase {
+            Vec::new()
+        } else {
+            fields::field_values(&st, style.color_by, dx)
+        };
+        if style.color_by != seepsph::render::ColorBy::Phase && style.range.is_none() {
+            style.range = fields::range_of(&values, style.color_by);
+        }
+        let info = FrameInfo {
+            case: case.clone(),
+            time: *t,
+            head_difference: meta
+                .head_difference
+                .is_finite()
+                .then_some(meta.head_difference),
+        };
+        let img = r.frame(&st, dx, v, &style, &info, &values);
+        let out = fdir.join(format!("frame_{k:06}.png"));
+        if let Err(e) = img.save(&out) {
+            eprintln!("error: writing {}: {e}", out.display());
+            return ExitCode::from(1);
+        }
+        written.push(out);
+    }
+    let gif = gif.unwrap_or_else(|| dir.join("failure.gif"));
+    if let Err(e) = seepsph::render::write_gif(
+        &written,
+        &gif,
+        seepsph::render::output::GIF_WIDTH,
+        seepsph::render::output::GIF_DELAY_MS,
+    ) {
+        eprintln!("error: writing {}: {e}", gif.display());
+        return ExitCode::from(1);
+    }
+    println!(
+        "{} frames in {} ({:.0} ms each), {} on {}",
+        written.len(),
+        fdir.display(),
+        t0.elapsed().as_secs_f64() * 1e3 / written.len() as f64,
+        gif.display(),
+        r.adapter()
+    );
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
@@ -327,6 +520,13 @@ fn main() -> ExitCode {
             gpu,
             json,
         } => bench(&case_path, &dx, steps, &backend, &gpu, json.as_deref()),
+        Cmd::Render {
+            dir,
+            frame,
+            gpu,
+            frames,
+            gif,
+        } => render(&dir, &frame, &gpu, frames, gif),
         Cmd::Check { args } => match load_case(&args, None) {
             Ok(c) => {
                 print_check(&c, &args.case);
@@ -345,9 +545,18 @@ fn main() -> ExitCode {
             steps,
             frame_every,
             threads,
+            frame,
+            vtk,
         } => {
             let c = match load_case(&args, frame_every) {
                 Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let style = match frame.style() {
+                Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
                     return ExitCode::from(2);
@@ -381,7 +590,23 @@ fn main() -> ExitCode {
                 max_steps: steps.unwrap_or(c.run.max_steps),
             };
             let progress = std::io::stderr().is_terminal();
-            match sim::run(
+            let mut frames = (c.run.frame_every > 0.0 || vtk).then(|| {
+                if let Err(e) = std::fs::create_dir_all(&out) {
+                    eprintln!("error: creating {}: {e}", out.display());
+                }
+                seepsph::render::output::FrameOutput::new(
+                    &out,
+                    &c.name,
+                    c.resolution.dx,
+                    seepsph::render::output::FrameOptions {
+                        every: c.run.frame_every,
+                        style,
+                        vtk,
+                        gpu: gpu.options(),
+                    },
+                )
+            });
+            match sim::run_with_frames(
                 &c,
                 &args.case,
                 solver.as_mut(),
@@ -390,8 +615,18 @@ fn main() -> ExitCode {
                 limits,
                 &out,
                 progress,
+                frames.as_mut(),
             ) {
                 Ok(r) => {
+                    if let Some(f) = frames.as_ref().filter(|f| !f.frame_ms.is_empty()) {
+                        let ms: f64 = f.frame_ms.iter().sum::<f64>() / f.frame_ms.len() as f64;
+                        println!(
+                            "{} frames ({:.0} ms each) in {}",
+                            f.frame_ms.len(),
+                            ms,
+                            out.join("frames").display()
+                        );
+                    }
                     let s = &r.summary;
                     println!(
                         "{}: {} steps to t = {:.4} s in {:.2} s ({:.3e} particle-steps/s, {} particles) -> {}",

@@ -217,6 +217,26 @@ pub fn run(
     out: &Path,
     progress: bool,
 ) -> std::io::Result<RunResult> {
+    run_with_frames(
+        case, case_file, solver, derived, params, limits, out, progress, None,
+    )
+}
+
+/// `run`, also writing frames (PNG, GIF) and VTK files through `frames`: at t = 0, at every
+/// multiple of its interval (extra landing targets of the solver; series.csv unchanged) and,
+/// for VTK, at the end.
+#[allow(clippy::too_many_arguments)]
+pub fn run_with_frames(
+    case: &CaseFile,
+    case_file: &Path,
+    solver: &mut dyn Solver,
+    derived: Derived,
+    params: &Params,
+    limits: RunLimits,
+    out: &Path,
+    progress: bool,
+    mut frames: Option<&mut crate::render::output::FrameOutput>,
+) -> std::io::Result<RunResult> {
     std::fs::create_dir_all(out)?;
     let mut series = SeriesWriter::create(&out.join("series.csv"))?;
     let probes = Probes::new(case, params);
@@ -233,6 +253,25 @@ pub fn run(
     let interval = case.run.output_interval;
     series.write(&probes.row(solver.state(), 0.0, 0.0, 0))?;
     let mut next_out = interval;
+    let head = |probes: &Probes, st: &State| {
+        probes
+            .levels
+            .map(|_| probes.row(st, 0.0, 0.0, 0).head_difference)
+    };
+    // Frame times k * every; within `eps` of an output time they share its landing.
+    let every = frames.as_ref().map(|f| f.every()).unwrap_or(0.0);
+    let eps = 1e-6
+        * if every > 0.0 {
+            every.min(interval)
+        } else {
+            interval
+        };
+    let mut k_frame = 1u64;
+    let mut next_frame = if every > 0.0 { every } else { f64::INFINITY };
+    if let Some(f) = frames.as_deref_mut() {
+        let st = solver.state();
+        f.frame(st, 0.0, head(&probes, st))?;
+    }
     let bar = if progress {
         let b = indicatif::ProgressBar::new(if limits.max_steps > 0 {
             limits.max_steps
@@ -263,9 +302,15 @@ pub fn run(
     };
     let mut last_row_step = 0u64;
     while solver.time() < t_end && solver.steps() < max_steps {
-        let target = next_out.min(t_end);
+        let mut target = next_out.min(t_end);
+        if next_frame < target - eps {
+            target = next_frame;
+        }
         let result = solver.advance(target, max_steps).and_then(|_| {
-            if solver.time() >= next_out || solver.steps() >= max_steps {
+            if solver.time() >= next_out
+                || solver.time() >= next_frame - eps
+                || solver.steps() >= max_steps
+            {
                 solver.check()
             } else {
                 Ok(())
@@ -286,6 +331,16 @@ pub fn run(
             last_row_step = n;
             while next_out <= t {
                 next_out += interval;
+            }
+        }
+        if t >= next_frame - eps {
+            if let Some(f) = frames.as_deref_mut() {
+                let st = solver.state();
+                f.frame(st, t, head(&probes, st))?;
+            }
+            while next_frame <= t + eps {
+                k_frame += 1;
+                next_frame = k_frame as f64 * every;
             }
         }
         if progress {
@@ -310,6 +365,13 @@ pub fn run(
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
+    if let Some(f) = frames {
+        // The final (or failed) state for ParaView, and the animation (not in wall_s).
+        let t = solver.time();
+        let st = solver.state();
+        f.end(st, t, head(&probes, st))?;
+        f.finish()?;
+    }
     let steps = solver.steps();
     let (dt_min, dt_max, _) = solver.dt_stats();
     let summary = Summary {

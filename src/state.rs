@@ -1,6 +1,5 @@
 //! The particle state, structure of arrays, as the GPU will hold it. Backend-agnostic.
 
-
 use glam::Vec2;
 
 /// Integrated and derived fields of every particle. `rho` is the density of the particle's

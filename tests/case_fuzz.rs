@@ -9,7 +9,10 @@ use std::time::Instant;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         self.0 >> 33
     }
     fn below(&mut self, n: usize) -> usize {
@@ -18,8 +21,24 @@ impl Lcg {
 }
 
 const EXTREMES: &[&str] = &[
-    "0", "-0.0", "1e-300", "1e300", "-1", "nan", "inf", "-inf", "3", "0.5", "1e-9", "4294967297",
-    "\"x\"", "[]", "[1.0]", "[0.0, 1e9]", "{}", "true",
+    "0",
+    "-0.0",
+    "1e-300",
+    "1e300",
+    "-1",
+    "nan",
+    "inf",
+    "-inf",
+    "3",
+    "0.5",
+    "1e-9",
+    "4294967297",
+    "\"x\"",
+    "[]",
+    "[1.0]",
+    "[0.0, 1e9]",
+    "{}",
+    "true",
 ];
 
 #[test]
@@ -78,16 +97,30 @@ fn mutated_cases_never_panic() {
             Ok(Ok(c)) => {
                 // An accepted case must be buildable within its particle limit.
                 let n = case::estimate_particles(&c);
-                assert!(n <= c.run.max_particles as f64, "round {round}: {n} particles");
+                assert!(
+                    n <= c.run.max_particles as f64,
+                    "round {round}: {n} particles"
+                );
                 if n < 20_000.0 {
                     let built = std::panic::catch_unwind(|| seepsph::sim::setup(&c).state.len());
-                    let len = built.unwrap_or_else(|_| panic!("round {round}: setup panicked on:\n{s}"));
-                    assert!(len as f64 <= 1.5 * n + 1000.0, "round {round}: {len} vs {n}");
+                    let len =
+                        built.unwrap_or_else(|_| panic!("round {round}: setup panicked on:\n{s}"));
+                    assert!(
+                        len as f64 <= 1.5 * n + 1000.0,
+                        "round {round}: {len} vs {n}"
+                    );
                 }
                 accepted += 1;
             }
         }
     }
-    assert!(accepted > 100 && refused > 100, "accepted {accepted}, refused {refused}");
-    assert!(t0.elapsed().as_secs() < 60, "fuzzing took {:?}", t0.elapsed());
+    assert!(
+        accepted > 100 && refused > 100,
+        "accepted {accepted}, refused {refused}"
+    );
+    assert!(
+        t0.elapsed().as_secs() < 60,
+        "fuzzing took {:?}",
+        t0.elapsed()
+    );
 }

@@ -170,7 +170,11 @@ fn clock_layout_matches_rust() {
     let rust = rust_layout!(Clock;
         t_hi, t_lo, target_hi, target_lo, dt, dt_min, dt_max, steps, dt_const, c_max, zero,
         dt_last, fault, _pad0, _pad1, _pad2);
-    assert_eq!(size_of::<Clock>() % 16, 0, "Clock must be a 16-byte multiple (uniform)");
+    assert_eq!(
+        size_of::<Clock>() % 16,
+        0,
+        "Clock must be a 16-byte multiple (uniform)"
+    );
     // Clock is in common.wgsl: check every composed shader, the two that bind it included.
     let all = shader::all_composed();
     for want in ["timestep.wgsl", "integrate.wgsl", "stress.wgsl"] {

@@ -494,9 +494,15 @@ fn gpu_stops_at_a_non_finite_state() {
     state.vel[i].x = f32::NAN;
     let id = state.id[i];
     let mut g = gpu_solver(params, state);
-    let err = g.advance(0.05, u64::MAX).expect_err("a NaN velocity must stop the run");
+    let err = g
+        .advance(0.05, u64::MAX)
+        .expect_err("a NaN velocity must stop the run");
     let msg = err.to_string();
     assert!(msg.contains(&format!("water particle {id}")), "{msg}");
     assert!(msg.contains("non-finite"), "{msg}");
-    assert!(g.time() < 0.001, "the clock stopped at once, t = {}", g.time());
+    assert!(
+        g.time() < 0.001,
+        "the clock stopped at once, t = {}",
+        g.time()
+    );
 }

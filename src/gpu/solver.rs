@@ -73,7 +73,11 @@ pub struct GpuSolver {
 
 impl GpuSolver {
     /// Build on the adapter `opts` selects; refuse a case larger than the adapter holds.
-    pub fn new(mut opts: ContextOptions, params: Params, state: State) -> Result<GpuSolver, GpuError> {
+    pub fn new(
+        mut opts: ContextOptions,
+        params: Params,
+        state: State,
+    ) -> Result<GpuSolver, GpuError> {
         opts.requirements = Requirements {
             particles: state.len(),
             cells: (params.grid_nx * params.grid_ny) as usize + 1,
@@ -177,13 +181,20 @@ impl GpuSolver {
         let mut encoder = self
             .ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("steps"),
+            });
         for _ in 0..count {
             self.record_step(&mut encoder, self.current);
             self.current = 1 - self.current;
         }
         self.ctx.queue.submit([encoder.finish()]);
-        self.clock = Clock::read(&self.ctx.device, &self.ctx.queue, &mut self.readback, &self.clock_buf);
+        self.clock = Clock::read(
+            &self.ctx.device,
+            &self.ctx.queue,
+            &mut self.readback,
+            &self.clock_buf,
+        );
         self.host_fresh = false;
     }
 
@@ -235,9 +246,12 @@ impl Solver for GpuSolver {
                 // The clock stopped at the step that produced a non-finite speed or
                 // acceleration: name the particle from the state it left.
                 self.check()?;
-                let acc: Vec<glam::Vec2> =
-                    self.readback
-                        .read(&self.ctx.device, &self.ctx.queue, &self.rates.acc, self.n as usize);
+                let acc: Vec<glam::Vec2> = self.readback.read(
+                    &self.ctx.device,
+                    &self.ctx.queue,
+                    &self.rates.acc,
+                    self.n as usize,
+                );
                 let i = acc.iter().position(|a| !a.is_finite()).unwrap_or(0);
                 return Err(StepError::NonFinite {
                     step: self.steps(),

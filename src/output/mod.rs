@@ -1,6 +1,8 @@
 //! Output files of a run (README "Outputs"): summary.json and series.csv. Files that a
 //! reader could take as whole are written atomically (temporary file + rename).
 
+pub mod vtk;
+
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};

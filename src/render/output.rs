@@ -1,0 +1,193 @@
+//! The frame and VTK outputs of a run: DIR/frames/frame_NNNNNN.png at the frame times,
+//! DIR/failure.gif at the end, and with `--vtk` DIR/particles/particles_NNNNNN.vtu at the
+//! frame times and at the end, listed in DIR/particles.pvd. One index numbers both.
+
+use super::{fields, view_of, ColorBy, FrameInfo, Rect, Renderer, Style};
+use crate::gpu::ContextOptions;
+use crate::output::vtk::{write_pvd, write_vtu, VtuMeta};
+use crate::state::State;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Width of the frames in failure.gif (frames are scaled down to it).
+pub const GIF_WIDTH: u32 = 800;
+/// Delay between GIF frames.
+pub const GIF_DELAY_MS: u32 = 100;
+
+#[derive(Debug, Clone, Default)]
+pub struct FrameOptions {
+    /// Frame interval, s; 0 = no frames (VTK, if asked, at the start and the end only).
+    pub every: f64,
+    pub style: Style,
+    pub vtk: bool,
+    /// Adapter for the renderer.
+    pub gpu: ContextOptions,
+}
+
+pub struct FrameOutput {
+    dir: PathBuf,
+    case: String,
+    dx: f64,
+    pub opts: FrameOptions,
+    renderer: Option<Renderer>,
+    view: Option<Rect>,
+    index: usize,
+    last_time: Option<f64>,
+    pvd: Vec<(f64, String)>,
+    pub frames: Vec<PathBuf>,
+    /// Wall time of each frame (render + read-back + PNG), ms.
+    pub frame_ms: Vec<f64>,
+}
+
+impl FrameOutput {
+    /// Prepare the outputs in `dir`. When frames are asked for but no adapter exists, the
+    /// frames are skipped with a one-line notice (the run, and VTK, go on).
+    pub fn new(dir: &Path, case: &str, dx: f64, opts: FrameOptions) -> FrameOutput {
+        let renderer = if opts.every > 0.0 {
+            match Renderer::new(&opts.gpu) {
+                Ok(r) => {
+                    log::info!("frames on {}", r.adapter());
+                    Some(r)
+                }
+                Err(e) => {
+                    eprintln!("notice: no frames: renderer unavailable ({e})");
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        FrameOutput::with_renderer(dir, case, dx, opts, renderer)
+    }
+
+    /// Like `new` with a given renderer (None: no frames). Frames and VTU files left in
+    /// `dir` by an earlier run are removed, so the folders hold this run only.
+    pub fn with_renderer(
+        dir: &Path,
+        case: &str,
+        dx: f64,
+        opts: FrameOptions,
+        renderer: Option<Renderer>,
+    ) -> FrameOutput {
+        if renderer.is_some() {
+            remove_numbered(&dir.join("frames"), "frame_", ".png");
+        }
+        if opts.vtk {
+            remove_numbered(&dir.join("particles"), "particles_", ".vtu");
+        }
+        FrameOutput {
+            dir: dir.to_path_buf(),
+            case: case.to_string(),
+            dx,
+            opts,
+            renderer,
+            view: None,
+            index: 0,
+            last_time: None,
+            pvd: Vec::new(),
+            frames: Vec::new(),
+            frame_ms: Vec::new(),
+        }
+    }
+
+    pub fn every(&self) -> f64 {
+        self.opts.every
+    }
+
+    /// The state at a frame time: PNG (when rendering) and VTU (with `--vtk`).
+    pub fn frame(&mut self, st: &State, t: f64, head: Option<f64>) -> std::io::Result<()> {
+        if self.opts.every > 0.0 {
+            if let Some(r) = self.renderer.as_mut() {
+                let t0 = Instant::now();
+                let view = *self.view.get_or_insert_with(|| view_of(st, self.dx));
+                let by = self.opts.style.color_by;
+                let values = if by == ColorBy::Phase {
+                    Vec::new()
+                } else {
+                    fields::field_values(st, by, self.dx)
+                };
+                if by != ColorBy::Phase && self.opts.style.range.is_none() {
+                    self.opts.style.range = fields::range_of(&values, by);
+                }
+                let info = FrameInfo {
+                    case: self.case.clone(),
+                    time: t,
+                    head_difference: head,
+                };
+                let img = r.frame(st, self.dx, view, &self.opts.style, &info, &values);
+                let dir = self.dir.join("frames");
+                std::fs::create_dir_all(&dir)?;
+                let path = dir.join(format!("frame_{:06}.png", self.index));
+                let tmp = path.with_extension("png.tmp");
+                img.save_with_format(&tmp, image::ImageFormat::Png)
+                    .map_err(std::io::Error::other)?;
+                std::fs::rename(&tmp, &path)?;
+                self.frames.push(path);
+                self.frame_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        if self.opts.vtk {
+            self.vtk(st, t, head)?;
+        }
+        self.index += 1;
+        self.last_time = Some(t);
+        Ok(())
+    }
+
+    /// The final state, when it was not a frame time: VTU only.
+    pub fn end(&mut self, st: &State, t: f64, head: Option<f64>) -> std::io::Result<()> {
+        if self.opts.vtk && self.last_time != Some(t) {
+            self.vtk(st, t, head)?;
+            self.index += 1;
+            self.last_time = Some(t);
+        }
+        Ok(())
+    }
+
+    fn vtk(&mut self, st: &State, t: f64, head: Option<f64>) -> std::io::Result<()> {
+        let dir = self.dir.join("particles");
+        std::fs::create_dir_all(&dir)?;
+        let name = format!("particles_{:06}.vtu", self.index);
+        write_vtu(
+            &dir.join(&name),
+            st,
+            &VtuMeta {
+                time: t,
+                dx: self.dx,
+                head_difference: head.unwrap_or(f64::NAN),
+            },
+        )?;
+        self.pvd.push((t, format!("particles/{name}")));
+        write_pvd(&self.dir.join("particles.pvd"), &self.pvd)
+    }
+
+    /// DIR/failure.gif of the frames written.
+    pub fn finish(&mut self) -> std::io::Result<()> {
+        if !self.frames.is_empty() {
+            super::write_gif(
+                &self.frames,
+                &self.dir.join("failure.gif"),
+                GIF_WIDTH,
+                GIF_DELAY_MS,
+            )
+            .map_err(std::io::Error::other)?;
+        }
+        Ok(())
+    }
+}
+
+/// Remove `PREFIXNNNNNN.EXT` files (six digits) from `dir`, if any: the numbered outputs of
+/// an earlier run. Other files are left alone.
+pub fn remove_numbered(dir: &Path, prefix: &str, ext: &str) {
+    let Ok(list) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in list.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let digits = name.strip_prefix(prefix).and_then(|r| r.strip_suffix(ext));
+        if matches!(digits, Some(d) if d.len() == 6 && d.bytes().all(|b| b.is_ascii_digit())) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
