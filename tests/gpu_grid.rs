@@ -10,39 +10,17 @@ use seepsph::gpu::buffers::{GpuParticles, GpuRates};
 use seepsph::gpu::density::DensityStrainRate;
 use seepsph::gpu::grid::{GpuGrid, GridPasses, Scan};
 use seepsph::gpu::util::{storage_buffer, storage_init, Readback};
-use seepsph::gpu::{ContextOptions, GpuContext, Requirements};
+use seepsph::gpu::GpuContext;
 use seepsph::physics::{tait_pressure, Params, KIND_NAMES};
 use seepsph::sim;
 use seepsph::state::State;
+mod common;
+use common::Lcg;
 use std::path::Path;
 use std::time::Instant;
 
 fn context() -> GpuContext {
-    let opts = ContextOptions {
-        requirements: Requirements {
-            particles: 1 << 22,
-            cells: 1 << 20,
-        },
-        ..Default::default()
-    };
-    match GpuContext::new(&opts) {
-        Ok(c) => {
-            eprintln!("adapter: {}", c.summary);
-            c
-        }
-        Err(e) => panic!("GPU test needs an adapter: {e}"),
-    }
-}
-
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-    }
+    common::gpu_context(1 << 22, 1 << 20)
 }
 
 fn kodaka(dx: f64) -> CaseFile {

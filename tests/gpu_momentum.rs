@@ -13,7 +13,7 @@ use seepsph::gpu::grid::{GpuGrid, GridPasses};
 use seepsph::gpu::momentum::{Momentum, STORAGE_BINDINGS};
 use seepsph::gpu::shader::WG_PARTICLES;
 use seepsph::gpu::util::Readback;
-use seepsph::gpu::{ContextOptions, GpuContext, Requirements};
+use seepsph::gpu::GpuContext;
 use seepsph::physics::{
     hooke_pressure, is_boundary, is_porous, is_soil_wall, mohr_coulomb_return, tait_pressure,
     Params, KIND_GRID, KIND_NAMES, KIND_SOIL, KIND_WATER,
@@ -21,38 +21,12 @@ use seepsph::physics::{
 use seepsph::sim;
 use seepsph::state::State;
 use std::path::Path;
+mod common;
+use common::Lcg;
 use std::time::Instant;
 
 fn context() -> GpuContext {
-    let opts = ContextOptions {
-        requirements: Requirements {
-            particles: 1 << 22,
-            cells: 1 << 20,
-        },
-        ..Default::default()
-    };
-    match GpuContext::new(&opts) {
-        Ok(c) => {
-            eprintln!("adapter: {}", c.summary);
-            c
-        }
-        Err(e) => panic!("GPU test needs an adapter: {e}"),
-    }
-}
-
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-    }
-    /// Uniform in [-1, 1).
-    fn sym(&mut self) -> f32 {
-        2.0 * self.next() - 1.0
-    }
+    common::gpu_context(1 << 22, 1 << 20)
 }
 
 fn load(name: &str, dx: f64) -> CaseFile {
