@@ -202,3 +202,55 @@ impl Readback {
         out
     }
 }
+
+/// The pipeline of a gather or per-particle pass: binding 0 the Params uniform, then `reads`
+/// read-only storage buffers, then `writes` read-write ones, in binding order. The pass types
+/// (density, stress, momentum) wrap one and name their buffers in `bind`.
+pub struct ParticlePass {
+    pub wg: u32,
+    pub layout: wgpu::BindGroupLayout,
+    pub pipeline: wgpu::ComputePipeline,
+    label: &'static str,
+}
+
+impl ParticlePass {
+    /// `pass_source` is the pass's own WGSL, composed with common.wgsl here; `entry` is its
+    /// entry point.
+    pub fn new(
+        device: &wgpu::Device,
+        pass_source: &str,
+        entry: &'static str,
+        wg: u32,
+        reads: u32,
+        writes: u32,
+    ) -> ParticlePass {
+        let module = shader_module(device, entry, super::shader::compose(pass_source, wg));
+        let mut entries = vec![uniform_entry(0, super::grid::params_uniform_size())];
+        entries.extend((1..=reads).map(|b| storage_entry(b, true)));
+        entries.extend((reads + 1..=reads + writes).map(|b| storage_entry(b, false)));
+        let (layout, pipeline) = compute_pipeline(device, &module, entry, &entries);
+        ParticlePass {
+            wg,
+            layout,
+            pipeline,
+            label: entry,
+        }
+    }
+
+    /// Bind `buffers` at bindings 0, 1, 2, ... (the Params uniform first).
+    pub fn bind(&self, device: &wgpu::Device, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<(u32, &wgpu::Buffer)> = buffers
+            .iter()
+            .enumerate()
+            .map(|(k, &b)| (k as u32, b))
+            .collect();
+        bind_group(device, self.label, &self.layout, &entries)
+    }
+
+    /// Dispatch one invocation per particle.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, bg: &wgpu::BindGroup, n: u32) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bg, &[]);
+        dispatch_items(pass, n, self.wg);
+    }
+}
