@@ -223,6 +223,22 @@ fn cell_coords(x: vec2<f32>, p: Params) -> vec2<i32> {
     return vec2<i32>(clamp(cx, 0, i32(p.grid_nx) - 1), clamp(cy, 0, i32(p.grid_ny) - 1));
 }
 
+// Rows of cells a gather visits around cell `cc`, first and last (cpu::grid::neighbour_rows).
+fn neighbour_rows(cc: vec2<i32>, p: Params) -> vec2<i32> {
+    return vec2<i32>(max(cc.y - CELL_REACH, 0), min(cc.y + CELL_REACH, i32(p.grid_ny) - 1));
+}
+
+// The cells of row `yy` around `cc`: the first and one past the last (cpu::grid::row_cells).
+// They are contiguous, so their particles are sorted[start[first] .. start[past_last]].
+fn row_cells(cc: vec2<i32>, yy: i32, p: Params) -> vec2<u32> {
+    let nx = i32(p.grid_nx);
+    let row = yy * nx;
+    return vec2<u32>(
+        u32(row + max(cc.x - CELL_REACH, 0)),
+        u32(row + min(cc.x + CELL_REACH, nx - 1)) + 1u,
+    );
+}
+
 // Linear index of the workgroup in a dispatch folded into y (more than 65535 workgroups).
 fn folded_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;

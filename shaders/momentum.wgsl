@@ -78,15 +78,11 @@ fn water_acc(i: u32) -> vec2<f32> {
 
     let cc = cell_coords(xi, p);
     let s2 = p.support * p.support;
-    let nx = i32(p.grid_nx);
-    let y_lo = max(cc.y - CELL_REACH, 0);
-    let y_hi = min(cc.y + CELL_REACH, i32(p.grid_ny) - 1);
-    for (var yy = y_lo; yy <= y_hi; yy = yy + 1) {
-        let row = yy * nx;
-        let c0 = u32(row + max(cc.x - CELL_REACH, 0));
-        let c1 = u32(row + min(cc.x + CELL_REACH, nx - 1));
-        let end = start[c1 + 1u];
-        for (var t = start[c0]; t < end; t = t + 1u) {
+    let rows = neighbour_rows(cc, p);
+    for (var yy = rows.x; yy <= rows.y; yy = yy + 1) {
+        let cells = row_cells(cc, yy, p);
+        let end = start[cells.y];
+        for (var t = start[cells.x]; t < end; t = t + 1u) {
             let j = sorted[t];
             let d = xi - pos[j];
             let r2 = d.x * d.x + d.y * d.y;
@@ -152,15 +148,11 @@ fn soil_acc(i: u32) -> vec2<f32> {
 
     let cc = cell_coords(xi, p);
     let s2 = p.support * p.support;
-    let nx = i32(p.grid_nx);
-    let y_lo = max(cc.y - CELL_REACH, 0);
-    let y_hi = min(cc.y + CELL_REACH, i32(p.grid_ny) - 1);
-    for (var yy = y_lo; yy <= y_hi; yy = yy + 1) {
-        let row = yy * nx;
-        let c0 = u32(row + max(cc.x - CELL_REACH, 0));
-        let c1 = u32(row + min(cc.x + CELL_REACH, nx - 1));
-        let end = start[c1 + 1u];
-        for (var t = start[c0]; t < end; t = t + 1u) {
+    let rows = neighbour_rows(cc, p);
+    for (var yy = rows.x; yy <= rows.y; yy = yy + 1) {
+        let cells = row_cells(cc, yy, p);
+        let end = start[cells.y];
+        for (var t = start[cells.x]; t < end; t = t + 1u) {
             let j = sorted[t];
             let d = xi - pos[j];
             let r2 = d.x * d.x + d.y * d.y;

@@ -35,6 +35,27 @@ pub fn cell_coords(x: Vec2, p: &Params) -> (i32, i32) {
     )
 }
 
+/// Rows of cells a gather visits around cell `cc`, first and last.
+#[inline]
+pub fn neighbour_rows((_, cy): (i32, i32), p: &Params) -> (i32, i32) {
+    (
+        (cy - CELL_REACH).max(0),
+        (cy + CELL_REACH).min(p.grid_ny as i32 - 1),
+    )
+}
+
+/// The cells of row `yy` around `cc`: the first and one past the last. They are contiguous,
+/// so their particles are `sorted[start[first]..start[past]]`.
+#[inline]
+pub fn row_cells((cx, _): (i32, i32), yy: i32, p: &Params) -> (usize, usize) {
+    let nx = p.grid_nx as i32;
+    let row = yy * nx;
+    (
+        (row + (cx - CELL_REACH).max(0)) as usize,
+        (row + (cx + CELL_REACH).min(nx - 1)) as usize + 1,
+    )
+}
+
 /// Pass 1 (hash/count): the cell of each particle and the number of particles per cell.
 pub fn count_cells(pos: &[Vec2], p: &Params, grid: &mut Grid) {
     let cells = (p.grid_nx * p.grid_ny) as usize;
@@ -92,16 +113,12 @@ impl Grid {
         p: &Params,
         mut f: impl FnMut(usize, Vec2, f32),
     ) {
-        let (cx, cy) = cell_coords(xi, p);
+        let cc = cell_coords(xi, p);
         let s2 = p.support * p.support;
-        let nx = p.grid_nx as i32;
-        let reach = CELL_REACH;
-        for yy in (cy - reach).max(0)..=(cy + reach).min(p.grid_ny as i32 - 1) {
-            let row = yy * nx;
-            let c0 = (row + (cx - reach).max(0)) as usize;
-            let c1 = (row + (cx + reach).min(nx - 1)) as usize;
-            // Cells of one row are contiguous in `sorted`.
-            for &j in &self.sorted[self.start[c0] as usize..self.start[c1 + 1] as usize] {
+        let (y0, y1) = neighbour_rows(cc, p);
+        for yy in y0..=y1 {
+            let (first, past) = row_cells(cc, yy, p);
+            for &j in &self.sorted[self.start[first] as usize..self.start[past] as usize] {
                 let j = j as usize;
                 let d = xi - pos[j];
                 let r2 = d.dot(d);
