@@ -52,6 +52,8 @@ struct Params {
     outflow_x1: f32,
     outflow_y0: f32,
     outflow_y1: f32,
+    erosion_gradient: f32,
+    rho_contact_s: f32,
 }
 
 // Particle kinds (src/physics/mod.rs).
@@ -62,6 +64,8 @@ const KIND_PILE: u32 = 3u;
 const KIND_GRID: u32 = 4u;
 // A spare or removed slot (cpu::inflow): in no grid cell, never moves.
 const KIND_IDLE: u32 = 5u;
+// Eroded soil (physics::KIND_SEDIMENT): soil with no shear stress, carried by the water.
+const KIND_SEDIMENT: u32 = 6u;
 
 // cell_of of an idle particle (cpu::grid::NO_CELL).
 const NO_CELL: u32 = 0xffffffffu;
@@ -79,9 +83,19 @@ fn is_soil_wall(kind: u32) -> bool {
     return kind >= KIND_WALL && kind <= KIND_GRID;
 }
 
-// What the water sees as porous soil (drag): free and held soil.
+// The soil phase that moves: the skeleton and its eroded grains.
+fn is_soil_phase(kind: u32) -> bool {
+    return kind == KIND_SOIL || kind == KIND_SEDIMENT;
+}
+
+// Particles that are integrated in time: water and the moving soil phase.
+fn is_mobile(kind: u32) -> bool {
+    return kind == KIND_WATER || is_soil_phase(kind);
+}
+
+// What the water sees as porous soil (drag): free, eroded and held soil.
 fn is_porous(kind: u32) -> bool {
-    return kind == KIND_SOIL || kind == KIND_GRID;
+    return is_soil_phase(kind) || kind == KIND_GRID;
 }
 
 // Quintic Wendland kernel in 2D (eq. 5), W(r) for r^2 = r2; zero outside the support.
@@ -113,6 +127,24 @@ fn tait_pressure(rho: f32, p: Params) -> f32 {
 // Hooke pressure of the soil skeleton (19) with the tension cut-off at the apex.
 fn hooke_pressure(rho: f32, p: Params) -> f32 {
     return max(p.bulk_k * (rho / p.rho0_s - 1.0), p.p_apex);
+}
+
+// The erosion law (physics::erosion_step): a free skeleton grain (density below the contact
+// density rho_contact_s) under an upward local gradient of at least erosion_gradient becomes
+// sediment; sediment back in contact with the gradient below critical rejoins the skeleton.
+fn erosion_step(kind: u32, rho: f32, i_up: f32, p: Params) -> u32 {
+    if p.erosion_gradient <= 0.0 {
+        return kind;
+    }
+    let lifted = i_up >= p.erosion_gradient;
+    let free = rho < p.rho_contact_s;
+    if kind == KIND_SOIL && lifted && free {
+        return KIND_SEDIMENT;
+    }
+    if kind == KIND_SEDIMENT && !lifted && !free {
+        return KIND_SOIL;
+    }
+    return kind;
 }
 
 // sqrt(J2) of a plane-strain deviatoric stress (sxx, syy, sxy, szz).

@@ -36,7 +36,7 @@ fn density_strain_rate(
         return;
     }
     let ki = kind[i];
-    if ki != KIND_WATER && ki != KIND_SOIL {
+    if !is_mobile(ki) {
         drho_out[i] = 0.0;
         grad_v_out[i] = vec4<f32>(0.0);
         pore_p_out[i] = 0.0;
@@ -66,7 +66,7 @@ fn density_strain_rate(
                 continue;
             }
             let kj = kind[j];
-            let same = select(kj == KIND_SOIL, kj == KIND_WATER, water);
+            let same = select(is_soil_phase(kj), kj == KIND_WATER, water);
             let wall = select(is_soil_wall(kj), is_boundary(kj), water);
             if same || wall {
                 let f = wendland_grad_factor(r2, params);

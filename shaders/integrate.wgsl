@@ -5,7 +5,9 @@
 // for phi in (v, rho, S). Reads the start state y^n and the rates, writes the out state
 // (ping-pong). Walls, pile and held soil keep their start fields (copied, so that the out
 // buffers are complete). dt comes from the clock (choose_dt); dt = 0 (the clock is at its
-// target) copies every particle unchanged.
+// target) copies every particle unchanged. At the end of the corrector the erosion law
+// (erosion_step) may turn soil into sediment and back: `kind` is shared by both sets and
+// each invocation touches only its own particle's kind.
 
 struct Stage {
     // 0: predictor, 1: corrector (cpu::integrate::Stage).
@@ -26,7 +28,7 @@ const STAGE_CORRECTOR: u32 = 1u;
 @group(0) @binding(5) var<storage, read> rho_n: array<f32>;
 @group(0) @binding(6) var<storage, read> pressure_n: array<f32>;
 @group(0) @binding(7) var<storage, read> stress_n: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read> kind: array<u32>;
+@group(0) @binding(8) var<storage, read_write> kind: array<u32>;
 @group(0) @binding(9) var<storage, read> drho: array<f32>;
 @group(0) @binding(10) var<storage, read> dstress: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read> acc: array<vec2<f32>>;
@@ -35,6 +37,7 @@ const STAGE_CORRECTOR: u32 = 1u;
 @group(0) @binding(14) var<storage, read_write> rho_out: array<f32>;
 @group(0) @binding(15) var<storage, read_write> pressure_out: array<f32>;
 @group(0) @binding(16) var<storage, read_write> stress_out: array<vec4<f32>>;
+@group(0) @binding(17) var<storage, read> seep: array<f32>;
 
 @compute @workgroup_size(WG_SIZE)
 fn integrate(
@@ -46,14 +49,14 @@ fn integrate(
     if i >= params.n_particles {
         return;
     }
-    let k = kind[i];
+    var k = kind[i];
     let dt = clock.dt;
     var x = pos_n[i];
     var v = vel_n[i];
     var rho = rho_n[i];
     var pr = pressure_n[i];
     var s = stress_n[i];
-    if (k == KIND_WATER || k == KIND_SOIL) && dt > 0.0 {
+    if is_mobile(k) && dt > 0.0 {
         let half = 0.5 * dt;
         let a = acc[i];
         let ds = dstress[i];
@@ -72,13 +75,27 @@ fn integrate(
         if k == KIND_SOIL {
             // Tension cut-off: restart cracked soil from the apex density.
             rho = max(rho, params.rho_apex_s);
+        } else if k == KIND_SEDIMENT {
+            // Loose grains carry no tension at all.
+            rho = max(rho, params.rho0_s);
+        }
+        if stage.stage == STAGE_CORRECTOR && is_soil_phase(k) {
+            let k_new = erosion_step(k, rho, seep[i], params);
+            if k_new != k {
+                kind[i] = k_new;
+                k = k_new;
+            }
         }
         // eos_all
         if k == KIND_WATER {
             pr = tait_pressure(rho, params);
-        } else {
+        } else if k == KIND_SOIL {
             pr = hooke_pressure(rho, params);
             s = mohr_coulomb_return(s, pr, params);
+        } else {
+            // Sediment: no skeleton, compression only, no shear.
+            pr = max(hooke_pressure(rho, params), 0.0);
+            s = vec4<f32>(0.0);
         }
     }
     pos_out[i] = x;

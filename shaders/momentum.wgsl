@@ -5,7 +5,9 @@
 //   water: P_b = max(P_a + rho_a g (y_a - y_b), 0), tau_b = 0, rho_b = rho_a
 //   soil:  sigma_b = (min(sigma_xx,i, -p_apex), min(sigma_yy,i - gamma' (y_i - y_b), -p_apex),
 //          sigma_xy,i), rho_b = rho_i; the pore pressure continued hydrostatically into walls.
-// acc = the acceleration including gravity; zero for walls, pile and held soil.
+// acc = the acceleration including gravity; zero for walls, pile and held soil. seep = the
+// upward local hydraulic gradient (n/k) [sum_a V_a (v_a - v_i) W_ia]_y on soil-phase
+// particles, for the erosion law; zero for the other kinds. Sediment moves as soil.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
@@ -19,6 +21,7 @@
 @group(0) @binding(9) var<storage, read> grad_v: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read> pore_p: array<f32>;
 @group(0) @binding(11) var<storage, read_write> acc_out: array<vec2<f32>>;
+@group(0) @binding(12) var<storage, read_write> seep_out: array<f32>;
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
@@ -161,10 +164,10 @@ fn soil_acc(i: u32) -> vec2<f32> {
             }
             let kj = kind[j];
             let g = d * wendland_grad_factor(r2, p);
-            if kj == KIND_SOIL || is_soil_wall(kj) {
+            if is_soil_phase(kj) || is_soil_wall(kj) {
                 var rho_j: f32;
                 var sig_j: vec3<f32>;
-                if kj == KIND_SOIL {
+                if is_soil_phase(kj) {
                     let s = stress[j];
                     let pj = pressure[j];
                     rho_j = rho[j];
@@ -204,6 +207,8 @@ fn soil_acc(i: u32) -> vec2<f32> {
             }
         }
     }
+    // n / k = drag_w / gamma_w.
+    seep_out[i] = drag.y * (p.drag_w / (p.rho0_w * p.gravity));
     return fence2(a + drag * (p.drag_s / rho_i)) - pore * (p.buoyancy_fraction / rho_i);
 }
 
@@ -222,8 +227,11 @@ fn momentum(
     var a = vec2<f32>(0.0);
     if ki == KIND_WATER {
         a = fence2(water_acc(i)) + gvec;
-    } else if ki == KIND_SOIL {
+    } else if is_soil_phase(ki) {
         a = fence2(soil_acc(i)) + gvec;
+    }
+    if !is_soil_phase(ki) {
+        seep_out[i] = 0.0;
     }
     acc_out[i] = a;
 }

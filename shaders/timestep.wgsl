@@ -41,7 +41,7 @@ fn reduce_max(
     }
     workgroupBarrier();
     let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
-    if i < params.n_particles && kind[i] <= KIND_SOIL {
+    if i < params.n_particles && is_mobile(kind[i]) {
         atomicMax(&wg_max[0], bitcast<u32>(length(vel[i])));
         atomicMax(&wg_max[1], bitcast<u32>(length(acc[i])));
     }

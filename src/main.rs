@@ -372,6 +372,14 @@ fn print_check(c: &CaseFile, path: &Path) {
             o.x[0], o.x[1], o.y[0], o.y[1]
         );
     }
+    if let Some(e) = &c.erosion {
+        println!(
+            "erosion         a free grain (P < {1:.4e} Pa) detaches at an upward local gradient >= {0:.4}; sediment back at P >= {1:.4e} Pa is deposited",
+            e.critical_gradient.unwrap_or(d.critical_gradient),
+            e.contact_pressure
+                .unwrap_or(d.submerged_unit_weight * c.resolution.dx)
+        );
+    }
 }
 
 fn bench(

@@ -5,7 +5,9 @@ use crate::case::{geometry, CaseFile};
 use crate::cpu::{CpuSolver, StepError};
 use crate::output::checkpoint::{Checkpoint, LoopCursor, SolverSnapshot};
 use crate::output::{Adapter, Counts, SeriesRow, SeriesWriter, Summary};
-use crate::physics::{Derived, GridSpec, Params, KIND_SOIL, KIND_WATER};
+use crate::physics::{
+    is_soil_phase, Derived, GridSpec, Params, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
+};
 use crate::state::State;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -185,10 +187,13 @@ impl Probes {
                     r.ke_water += 0.5 * self.mass_w * v2;
                     r.vmax_water = r.vmax_water.max(v2.sqrt());
                 }
-                KIND_SOIL => {
+                KIND_SOIL | KIND_SEDIMENT => {
                     r.n_soil += 1;
                     r.ke_soil += 0.5 * self.mass_s * v2;
                     r.vmax_soil = r.vmax_soil.max(v2.sqrt());
+                    if st.kind[i] == KIND_SEDIMENT {
+                        r.mass_sediment += self.mass_s;
+                    }
                 }
                 _ => {}
             }
@@ -205,7 +210,7 @@ impl Probes {
             for i in 0..st.len() {
                 let o = st.pos0[i];
                 let (ox, oy) = (o.x as f64, o.y as f64);
-                if st.kind[i] == KIND_SOIL && ox > x0 && ox < x1 && oy > y0 && oy < y1 {
+                if is_soil_phase(st.kind[i]) && ox > x0 && ox < x1 && oy > y0 && oy < y1 {
                     sum += (st.pos[i].y - o.y) as f64;
                     vsum += st.vel[i].y as f64;
                     n += 1;
@@ -459,12 +464,15 @@ pub fn run_controlled(
         .map(|f| FailureDetector::new(f, case.resolution.dx));
     let mut heads: Vec<(f64, f64)> = Vec::new();
     let mut uplifts: Vec<f64> = Vec::new();
+    // (t, head difference, sediment mass, soil mass) of every row, for summary.json erosion.
+    let mut eroded: Vec<[f64; 4]> = Vec::new();
     if resume.is_some() {
         // The rows before the checkpoint (series.csv, cut back to them): the head and uplift
         // history of the figures, and the detector's state, as the uninterrupted run had it.
         for row in read_series_rows(&out.join("series.csv"))? {
             heads.push((row.t, row.head_difference));
             uplifts.push(row.uplift);
+            eroded.push([row.t, row.head_difference, row.mass_sediment, row.mass_soil]);
             if let Some(d) = detector.as_mut() {
                 d.update(&row);
             }
@@ -479,6 +487,7 @@ pub fn run_controlled(
         row.mass_out = flow.removed as f64 * probes.mass_w;
         heads.push((t, row.head_difference));
         uplifts.push(row.uplift);
+        eroded.push([t, row.head_difference, row.mass_sediment, row.mass_soil]);
         if let Some(d) = detector.as_mut() {
             if d.update(&row) {
                 log::info!(
@@ -797,6 +806,7 @@ pub fn run_controlled(
         },
         flow: flow_summary(case, solver.flow(), params),
         failure: detector.as_ref().map(|d| d.summary(&heads)),
+        erosion: erosion_summary(case, &derived, params, &eroded),
         derived,
     };
     summary.write(out)?;
@@ -820,6 +830,7 @@ fn read_series_rows(path: &Path) -> std::io::Result<Vec<SeriesRow>> {
         col("uplift"),
         col("uplift_rate"),
     );
+    let (cm, cs) = (col("mass_sediment"), col("mass_soil"));
     let mut rows = Vec::new();
     for l in lines {
         let v: Vec<&str> = l.split(',').collect();
@@ -833,10 +844,40 @@ fn read_series_rows(path: &Path) -> std::io::Result<Vec<SeriesRow>> {
             head_difference: num(ch),
             uplift: num(cu),
             uplift_rate: num(cr),
+            mass_sediment: num(cm),
+            mass_soil: num(cs),
             ..Default::default()
         });
     }
     Ok(rows)
+}
+
+/// summary.json `erosion` from the rows' (t, head difference, sediment mass, soil mass).
+fn erosion_summary(
+    case: &CaseFile,
+    d: &Derived,
+    p: &Params,
+    rows: &[[f64; 4]],
+) -> Option<crate::output::ErosionSummary> {
+    let e = case.erosion.as_ref()?;
+    let first = rows.iter().find(|r| r[2] > 0.0);
+    let max = rows
+        .iter()
+        .map(|r| r[2])
+        .filter(|m| m.is_finite())
+        .fold(0.0, f64::max);
+    let soil = rows.last().map(|r| r[3]).unwrap_or(f64::NAN);
+    Some(crate::output::ErosionSummary {
+        critical_gradient: p.erosion_gradient as f64,
+        contact_pressure_pa: e
+            .contact_pressure
+            .unwrap_or(d.submerged_unit_weight * case.resolution.dx),
+        first_time_s: first.map(|r| r[0]),
+        first_head_difference_m: first.map(|r| r[1]).filter(|h| h.is_finite()),
+        max_mass_kg_per_m: max,
+        max_fraction_of_soil: if soil > 0.0 { max / soil } else { 0.0 },
+        final_mass_kg_per_m: rows.last().map(|r| r[2]).unwrap_or(0.0),
+    })
 }
 
 /// summary.json `flow` for a case with an inflow or outflow.

@@ -82,9 +82,12 @@ impl State {
 
     /// Idle slots (inflow spares and removed water).
     pub fn idle(&self) -> usize {
-        self.kind
-            .iter()
-            .filter(|&&k| k == crate::physics::KIND_IDLE)
-            .count()
+        self.count(crate::physics::KIND_IDLE)
+    }
+
+    /// Particles of one kind (for eroded soil, `KIND_SEDIMENT`, which `counts` leaves out
+    /// since no case starts with any).
+    pub fn count(&self, kind: u32) -> usize {
+        self.kind.iter().filter(|&&k| k == kind).count()
     }
 }

@@ -15,8 +15,9 @@ use seepsph::gpu::shader::WG_PARTICLES;
 use seepsph::gpu::util::Readback;
 use seepsph::gpu::GpuContext;
 use seepsph::physics::{
-    hooke_pressure, is_boundary, is_porous, is_soil_wall, mohr_coulomb_return, tait_pressure,
-    Params, KIND_GRID, KIND_NAMES, KIND_SOIL, KIND_WATER,
+    hooke_pressure, is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall,
+    mohr_coulomb_return, tait_pressure, Params, KIND_GRID, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL,
+    KIND_WATER,
 };
 use seepsph::sim;
 use seepsph::state::State;
@@ -130,6 +131,7 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
     queue.submit([all(true, true)]);
     let mut rb = Readback::new(device, 16);
     let acc: Vec<Vec2> = rb.read(device, queue, &rates.acc, n as usize);
+    let seep: Vec<f32> = rb.read(device, queue, &rates.seep, n as usize);
     let first_ms = t.elapsed().as_secs_f64() * 1e3;
 
     // Warm timings per call: grid + density, grid + density + momentum, momentum alone.
@@ -185,13 +187,49 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
         rayon::current_num_threads()
     );
     for (i, a) in cpu.acc.iter().enumerate() {
-        if st.kind[i] != KIND_WATER && st.kind[i] != KIND_SOIL {
+        if !is_mobile(st.kind[i]) {
             assert_eq!(*a, Vec2::ZERO, "CPU acc of fixed particle {i}");
             assert_eq!(acc[i], Vec2::ZERO, "{label}: GPU acc of fixed particle {i}");
         }
     }
     check_acc(&format!("{label} acc"), &acc, &cpu.acc, st);
+    check_seep(label, &seep, &cpu.seep, st);
     cpu.acc
+}
+
+/// The upward local hydraulic gradient of the erosion law: zero off the soil phase on both,
+/// and within 1e-5 of the field's scale (max |i_up| on the CPU) elsewhere.
+fn check_seep(label: &str, gpu: &[f32], cpu: &[f32], st: &State) {
+    let scale = cpu.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+    let (mut worst, mut wi) = (0.0f32, 0usize);
+    for i in 0..cpu.len() {
+        if !is_soil_phase(st.kind[i]) {
+            assert_eq!(
+                cpu[i], 0.0,
+                "{label}: CPU seep of {} particle {i}",
+                KIND_NAMES[st.kind[i] as usize]
+            );
+            assert_eq!(
+                gpu[i], 0.0,
+                "{label}: GPU seep of {} particle {i}",
+                KIND_NAMES[st.kind[i] as usize]
+            );
+        }
+        let d = (gpu[i] - cpu[i]).abs();
+        if d > worst || d.is_nan() {
+            worst = if d.is_nan() { f32::INFINITY } else { d };
+            wi = i;
+        }
+    }
+    eprintln!("{label} seep: scale {scale:.4e}, worst {worst:.3e} at {wi}");
+    assert!(
+        worst <= 1e-5 * scale,
+        "{label} seep: particle {wi} ({}) gpu {} vs cpu {}: |diff| {worst:.4e} > 1e-5 of the \
+         scale {scale:.4e}",
+        KIND_NAMES[st.kind[wi] as usize],
+        gpu[wi],
+        cpu[wi]
+    );
 }
 
 /// Disturb a state: random velocities (~0.1 m/s) of the moving particles, densities off
@@ -204,14 +242,14 @@ fn disturb(p: &Params, st: &mut State, seed: u64, move_it: bool) {
     let mut capped = 0usize;
     for i in 0..n {
         let k = st.kind[i];
-        if k == KIND_WATER || k == KIND_SOIL {
+        if is_mobile(k) {
             if move_it {
                 st.vel[i] = Vec2::new(r.sym(), r.sym()) * 0.1;
             }
             st.pos[i] += Vec2::new(r.sym(), r.sym()) * (0.2 * p.dx);
             st.rho[i] *= 1.0 + 0.01 * r.sym();
         }
-        st.pressure[i] = if k == KIND_SOIL || k == KIND_GRID {
+        st.pressure[i] = if is_porous(k) {
             hooke_pressure(st.rho[i], p)
         } else {
             tait_pressure(st.rho[i], p)
@@ -339,6 +377,10 @@ fn momentum_matches_cpu_on_kodaka() {
     let soil: Vec<usize> = (0..st.len()).filter(|&i| st.kind[i] == KIND_SOIL).collect();
     for &i in soil.iter().step_by(40) {
         st.kind[i] = KIND_GRID;
+    }
+    // And some eroded (sediment), which moves as soil without shear stress.
+    for &i in soil.iter().skip(20).step_by(40) {
+        st.kind[i] = KIND_SEDIMENT;
     }
     disturb(&p, &mut st, 5, true);
     assert!(st.counts().iter().all(|&c| c > 0), "{:?}", counts(&st));

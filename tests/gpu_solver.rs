@@ -13,7 +13,7 @@ use seepsph::case;
 use seepsph::cpu::CpuSolver;
 use seepsph::gpu::solver::GpuSolver;
 use seepsph::gpu::{ContextOptions, GpuContext};
-use seepsph::physics::{Params, KIND_NAMES, KIND_SOIL, KIND_WATER};
+use seepsph::physics::{Params, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER};
 use seepsph::sim::{self, Solver};
 use seepsph::state::State;
 use std::path::{Path, PathBuf};
@@ -157,13 +157,66 @@ fn one_step_matches_cpu_kodaka() {
     one_step("kodaka2001.toml");
 }
 
+/// The erosion law on both backends: the flagship's first state with the water given an
+/// upward 2 cm/s (a local gradient near 14 in the sand, far above i_c), so that the free
+/// sand at the top of the bed washes out within a few steps. The kinds must agree particle by
+/// particle after each of 40 steps, with sediment present, and the positions stay close.
+#[test]
+fn erosion_matches_cpu() {
+    let (params, mut state, dx) = setup("kodaka2001.toml");
+    assert!(
+        params.erosion_gradient > 0.0,
+        "kodaka2001.toml has [erosion]"
+    );
+    for i in 0..state.len() {
+        if state.kind[i] == KIND_WATER {
+            state.vel[i] = glam::Vec2::new(0.0, 0.02);
+        }
+    }
+    let mut cpu = CpuSolver::new(params, state.clone());
+    let mut gpu = gpu_solver(params, state);
+    let mut first = None;
+    for step in 1..=40u64 {
+        cpu.advance(INF, 1).unwrap();
+        gpu.advance(INF, 1).unwrap();
+        let (c, g) = (cpu.state().by_id(), gpu.state().by_id());
+        if let Some(i) = (0..c.len()).find(|&i| c.kind[i] != g.kind[i]) {
+            panic!(
+                "step {step}: particle {i} is {} on the CPU and {} on the GPU",
+                KIND_NAMES[c.kind[i] as usize], KIND_NAMES[g.kind[i] as usize]
+            );
+        }
+        let n_sed = c.count(KIND_SEDIMENT);
+        if n_sed > 0 && first.is_none() {
+            first = Some(step);
+        }
+        if step == 40 {
+            eprintln!("erosion: first sediment at step {first:?}, {n_sed} sediment particles after 40 steps");
+            assert!(
+                n_sed > 0,
+                "no sediment after 40 steps of strong upward seepage"
+            );
+            let rms = ((0..c.len())
+                .map(|i| (g.pos[i] - c.pos[i]).length_squared() as f64)
+                .sum::<f64>()
+                / c.len() as f64)
+                .sqrt();
+            eprintln!("erosion: rms position difference {rms:.3e} m");
+            assert!(
+                rms < 0.01 * dx,
+                "rms position difference {rms:e} m >= 1% of dx"
+            );
+        }
+    }
+}
+
 /// (count, mass, kinetic energy) of water and soil.
 fn phase_sums(st: &State, p: &Params) -> [(usize, f64, f64); 2] {
     let mut out = [(0usize, 0.0f64, 0.0f64); 2];
     for i in 0..st.len() {
         let (k, m) = match st.kind[i] {
             KIND_WATER => (0, p.mass_w as f64),
-            KIND_SOIL => (1, p.mass_s as f64),
+            KIND_SOIL | KIND_SEDIMENT => (1, p.mass_s as f64),
             _ => continue,
         };
         out[k].0 += 1;

@@ -362,7 +362,7 @@ pub fn estimate_particles(case: &CaseFile) -> f64 {
     n
 }
 
-/// `[inflow]`, `[outflow]` and `[failure]`.
+/// `[inflow]`, `[outflow]`, `[failure]` and `[erosion]`.
 fn validate_inflow_outflow(case: &CaseFile) -> Result<(), CaseError> {
     let dx = case.resolution.dx;
     let (w, h) = (case.tank.width, case.tank.height);
@@ -485,6 +485,33 @@ fn validate_inflow_outflow(case: &CaseFile) -> Result<(), CaseError> {
         }
         if !(f.sustain.is_finite() && f.sustain >= 0.0) {
             return Err(bad("failure.sustain", num(f.sustain), "must be >= 0 s"));
+        }
+    }
+    if let Some(e) = &case.erosion {
+        if case.soil.is_none() || case.water.is_none() {
+            return Err(bad(
+                "erosion",
+                "[erosion]",
+                "erosion is soil washed out by seepage: the case needs [soil] and [water]",
+            ));
+        }
+        if let Some(i) = e.critical_gradient {
+            if !(i.is_finite() && i > 0.0 && i <= 100.0) {
+                return Err(bad(
+                    "erosion.critical_gradient",
+                    num(i),
+                    "must be in (0, 100] (leave it out for the case's i_c = gamma'/gamma_w)",
+                ));
+            }
+        }
+        if let Some(pd) = e.contact_pressure {
+            if !(pd.is_finite() && pd >= 0.0) {
+                return Err(bad(
+                    "erosion.contact_pressure",
+                    num(pd),
+                    "must be >= 0 Pa (leave it out for gamma' dx, one layer of grains)",
+                ));
+            }
         }
     }
     Ok(())

@@ -22,6 +22,7 @@ pub struct CaseFile {
     pub inflow: Option<Inflow>,
     pub outflow: Option<Outflow>,
     pub failure: Option<Failure>,
+    pub erosion: Option<Erosion>,
     pub run: Run,
     #[serde(default)]
     pub diagnostics: Diagnostics,
@@ -235,6 +236,22 @@ pub struct Failure {
     /// How long [s] the speed must be exceeded.
     #[serde(default = "default_failure_sustain")]
     pub sustain: f64,
+}
+
+/// Erosion law (README "Erosion", `physics::erosion_step`): a free soil grain (carrying less
+/// effective pressure than `contact_pressure`) under an upward local hydraulic gradient of at
+/// least `critical_gradient` detaches from the skeleton and becomes sediment: no shear
+/// strength, carried by the water's drag. Sediment pressed back into contact with the
+/// gradient below critical is deposited (rejoins the skeleton).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Erosion {
+    /// Upward local hydraulic gradient that detaches a free grain; default: the case's
+    /// critical gradient i_c = gamma'/gamma_w.
+    pub critical_gradient: Option<f64>,
+    /// Effective pressure [Pa] below which a grain is free (out of contact); default:
+    /// gamma' dx, the weight of one layer of grains.
+    pub contact_pressure: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -14,9 +14,9 @@
 
 use super::{grid::Grid, Rates};
 use crate::physics::{
-    is_boundary, is_soil_wall,
+    is_boundary, is_mobile, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    Params, KIND_SOIL, KIND_WATER,
+    Params, KIND_WATER,
 };
 use crate::state::State;
 use glam::Vec2;
@@ -38,7 +38,7 @@ pub fn delta_diffusion(rho_i: f32, rho_j: f32, d: Vec2, r2: f32, f: f32, p: &Par
 #[inline]
 fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f32) {
     let ki = st.kind[i];
-    if ki != KIND_WATER && ki != KIND_SOIL {
+    if !is_mobile(ki) {
         return (0.0, [0.0; 4], 0.0);
     }
     let water = ki == KIND_WATER;
@@ -56,7 +56,7 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
         let same = if water {
             kj == KIND_WATER
         } else {
-            kj == KIND_SOIL
+            is_soil_phase(kj)
         };
         let wall = if water {
             is_boundary(kj)

@@ -10,7 +10,8 @@
 
 use super::Rates;
 use crate::physics::{
-    hooke_pressure, mohr_coulomb_return, tait_pressure, Params, KIND_SOIL, KIND_WATER,
+    erosion_step, hooke_pressure, is_mobile, is_soil_phase, mohr_coulomb_return, tait_pressure,
+    Params, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
 };
 use crate::state::State;
 use rayon::prelude::*;
@@ -34,7 +35,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
         .enumerate()
         .for_each(|(i, (((x, v), rho), s))| {
             let k = n.kind[i];
-            if k != KIND_WATER && k != KIND_SOIL {
+            if !is_mobile(k) {
                 return;
             }
             let a = r.acc[i];
@@ -64,13 +65,29 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                 // it restarts from the apex density so that recompression loads it at once
                 // (the rate-form cut-off of Bui et al. 2008 written for the EOS of eq. 19).
                 *rho = rho.max(p.rho_apex_s);
+            } else if k == KIND_SEDIMENT {
+                // Loose grains carry no tension at all.
+                *rho = rho.max(p.rho0_s);
             }
         });
+    if stage == Stage::Corrector {
+        // The erosion law at the end of the step, on the final density and the gradient of
+        // the corrector's rates.
+        out.kind
+            .par_iter_mut()
+            .zip(out.rho.par_iter())
+            .zip(r.seep.par_iter())
+            .for_each(|((k, &rho), &i_up)| {
+                if is_soil_phase(*k) {
+                    *k = erosion_step(*k, rho, i_up, p);
+                }
+            });
+    }
     eos_all(out, p);
 }
 
 /// Equations of state (16, 19) for every particle and the Mohr-Coulomb return of the soil
-/// deviatoric stress.
+/// deviatoric stress (none for sediment).
 pub fn eos_all(st: &mut State, p: &Params) {
     let kind = &st.kind;
     let rho = &st.rho;
@@ -83,6 +100,11 @@ pub fn eos_all(st: &mut State, p: &Params) {
             KIND_SOIL => {
                 *pr = hooke_pressure(rho[i], p);
                 *s = mohr_coulomb_return(*s, *pr, p);
+            }
+            KIND_SEDIMENT => {
+                // No skeleton: compression only, no shear.
+                *pr = hooke_pressure(rho[i], p).max(0.0);
+                *s = [0.0; 4];
             }
             _ => {}
         });

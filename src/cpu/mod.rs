@@ -16,7 +16,7 @@ pub mod momentum;
 pub mod stress;
 pub mod timestep;
 
-use crate::physics::{Params, KIND_IDLE, KIND_NAMES, KIND_SOIL, KIND_WATER};
+use crate::physics::{Params, KIND_IDLE, KIND_NAMES, KIND_WATER};
 use crate::state::State;
 use glam::Vec2;
 use integrate::Stage;
@@ -31,6 +31,9 @@ pub struct Rates {
     pub pore_p: Vec<f32>,
     pub dstress: Vec<[f32; 4]>,
     pub acc: Vec<Vec2>,
+    /// Upward local hydraulic gradient on soil-phase particles (momentum pass), for the
+    /// erosion law.
+    pub seep: Vec<f32>,
 }
 
 impl Rates {
@@ -41,6 +44,7 @@ impl Rates {
             pore_p: vec![0.0; n],
             dstress: vec![[0.0; 4]; n],
             acc: vec![Vec2::ZERO; n],
+            seep: vec![0.0; n],
         }
     }
 }
@@ -264,7 +268,7 @@ impl CpuSolver {
             (p.cfl * p.h / (c + st.vel[i].length())).min(force)
         };
         let i = (0..st.len())
-            .filter(|&i| st.kind[i] <= crate::physics::KIND_SOIL)
+            .filter(|&i| crate::physics::is_mobile(st.kind[i]))
             .min_by(|&a, &b| {
                 own_dt(a)
                     .partial_cmp(&own_dt(b))
@@ -349,7 +353,7 @@ pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), S
             None
         };
         let k = st.kind[i];
-        if bad_field.is_none() && (k == KIND_WATER || k == KIND_SOIL) {
+        if bad_field.is_none() && crate::physics::is_mobile(k) {
             let rho0 = if k == KIND_WATER { p.rho0_w } else { p.rho0_s };
             let (lo, hi) = (DENSITY_RANGE.0 * rho0, DENSITY_RANGE.1 * rho0);
             let rho = st.rho[i];

@@ -12,6 +12,11 @@
 //! (R = n^2 gamma_w (v_w - v_s)/k) and the fraction f_b = 1 - n of the pore-pressure
 //! gradient; the "paper" coupling uses drag_s = drag_w and f_b = 1 (see README).
 //!
+//! The soil pass also gives the upward local hydraulic gradient on each soil-phase particle,
+//! i_up = (n / k) [sum_a V_a (v_a - v_i) W_ia]_y (Darcy: n (v_w - v_s) = k i), which the
+//! erosion law reads (`physics::erosion_step`). Eroded soil (sediment) moves as soil with
+//! no deviatoric stress.
+//!
 //! Walls (tank, pile, held soil for the soil) are fixed particles in staggered layers that
 //! mirror the particle they meet (Adami et al. 2012 written per pair): same density, the
 //! particle's pressure or stress continued hydrostatically to the wall particle's height
@@ -22,9 +27,9 @@
 
 use super::{grid::Grid, Rates};
 use crate::physics::{
-    is_boundary, is_porous, is_soil_wall,
+    is_boundary, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    Params, KIND_SOIL, KIND_WATER,
+    Params, KIND_WATER,
 };
 use crate::state::State;
 use glam::Vec2;
@@ -106,7 +111,9 @@ fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
     a - drag * (p.drag_w / rho_i)
 }
 
-fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
+/// Acceleration of soil-phase particle i (gravity not included) and the upward local
+/// hydraulic gradient on it.
+fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
     let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho[i];
@@ -123,8 +130,8 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
     grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
         let kj = st.kind[j];
         let g = d * wendland_grad_factor(r2, p);
-        if kj == KIND_SOIL || is_soil_wall(kj) {
-            let (rho_j, sig_j) = if kj == KIND_SOIL {
+        if is_soil_phase(kj) || is_soil_wall(kj) {
+            let (rho_j, sig_j) = if is_soil_phase(kj) {
                 let (s, pj) = (st.stress[j], st.pressure[j]);
                 (st.rho[j], [s[0] - pj, s[1] - pj, s[2]])
             } else {
@@ -162,18 +169,31 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
             pore += g * (p.mass_w * p.gravity * d.y);
         }
     });
-    a + drag * (p.drag_s / rho_i) - pore * (p.buoyancy_fraction / rho_i)
+    // n / k = drag_w / gamma_w.
+    let i_up = drag.y * (p.drag_w / (p.rho0_w * p.gravity));
+    (
+        a + drag * (p.drag_s / rho_i) - pore * (p.buoyancy_fraction / rho_i),
+        i_up,
+    )
 }
 
 pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
     let gvec = Vec2::new(0.0, -p.gravity);
     let mut acc = std::mem::take(&mut r.acc);
-    acc.par_iter_mut().enumerate().for_each(|(i, a)| {
-        *a = match st.kind[i] {
-            KIND_WATER => water_acc(i, st, grid, p, r) + gvec,
-            KIND_SOIL => soil_acc(i, st, grid, p, r) + gvec,
-            _ => Vec2::ZERO,
-        };
-    });
+    let mut seep = std::mem::take(&mut r.seep);
+    acc.par_iter_mut()
+        .zip(seep.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (a, s))| {
+            (*a, *s) = match st.kind[i] {
+                KIND_WATER => (water_acc(i, st, grid, p, r) + gvec, 0.0),
+                k if is_soil_phase(k) => {
+                    let (a, s) = soil_acc(i, st, grid, p, r);
+                    (a + gvec, s)
+                }
+                _ => (Vec2::ZERO, 0.0),
+            };
+        });
     r.acc = acc;
+    r.seep = seep;
 }

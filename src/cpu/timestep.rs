@@ -3,7 +3,7 @@
 //! 0.125 h^2 / nu and the explicit-drag limit 1 / (drag_w/rho_w + drag_s/rho_s).
 
 use super::Rates;
-use crate::physics::{is_porous, Params, KIND_SOIL, KIND_WATER};
+use crate::physics::{is_mobile, is_porous, Params, KIND_SOIL, KIND_WATER};
 use crate::state::State;
 use rayon::prelude::*;
 
@@ -11,7 +11,7 @@ use rayon::prelude::*;
 pub fn max_speed_accel(st: &State, r: &Rates) -> (f32, f32) {
     (0..st.len())
         .into_par_iter()
-        .filter(|&i| st.kind[i] <= KIND_SOIL)
+        .filter(|&i| is_mobile(st.kind[i]))
         .map(|i| (st.vel[i].length(), r.acc[i].length()))
         .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)))
 }

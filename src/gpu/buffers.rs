@@ -57,6 +57,8 @@ pub struct GpuRates {
     pub dstress: wgpu::Buffer,
     /// Acceleration as vec2<f32> (momentum pass).
     pub acc: wgpu::Buffer,
+    /// Upward local hydraulic gradient on soil-phase particles as f32 (momentum pass).
+    pub seep: wgpu::Buffer,
 }
 
 impl GpuRates {
@@ -69,6 +71,7 @@ impl GpuRates {
             pore_p: storage_buffer(device, "pore_p", n64 * 4),
             dstress: storage_buffer(device, "dstress", n64 * 16),
             acc: storage_buffer(device, "acc", n64 * 8),
+            seep: storage_buffer(device, "seep", n64 * 4),
         }
     }
 

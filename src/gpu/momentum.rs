@@ -1,19 +1,20 @@
 //! Momentum of water and soil (shaders/momentum.wgsl), the GPU twin of
 //! `cpu::momentum::momentum`: reads the state, the grid and the density pass's `grad_v` and
-//! `pore_p`, writes `acc` (gravity included, zero for fixed kinds).
+//! `pore_p`, writes `acc` (gravity included, zero for fixed kinds) and `seep` (the upward local
+//! hydraulic gradient on soil-phase particles, for the erosion law).
 //!
-//! Eleven storage bindings (ten read, one written) and the Params uniform.
+//! Twelve storage bindings (ten read, two written) and the Params uniform.
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::grid::GpuGrid;
 use super::shader;
 use super::util::ParticlePass;
 
-/// Storage buffers the momentum pass binds (ten read, one written).
-pub const STORAGE_BINDINGS: u32 = 11;
+/// Storage buffers the momentum pass binds (ten read, two written).
+pub const STORAGE_BINDINGS: u32 = 12;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 stress, 6 kind, 7 start,
-/// 8 sorted, 9 grad_v, 10 pore_p (read); 11 acc (write).
+/// 8 sorted, 9 grad_v, 10 pore_p (read); 11 acc, 12 seep (write).
 pub struct Momentum {
     pub pass: ParticlePass,
 }
@@ -21,7 +22,7 @@ pub struct Momentum {
 impl Momentum {
     pub fn new(device: &wgpu::Device, wg: u32) -> Momentum {
         Momentum {
-            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 10, 1),
+            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 10, 2),
         }
     }
 
@@ -47,6 +48,7 @@ impl Momentum {
                 &rates.grad_v,
                 &rates.pore_p,
                 &rates.acc,
+                &rates.seep,
             ],
         )
     }

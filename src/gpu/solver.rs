@@ -392,7 +392,7 @@ impl GpuSolver {
         self.host.rho = rb.read(dev, q, &set.rho, n);
         self.host.pressure = rb.read(dev, q, &set.pressure, n);
         self.host.stress = rb.read(dev, q, &set.stress, n);
-        if self.passes.inflow.is_some() {
+        if self.passes.inflow.is_some() || self.params.erosion_gradient > 0.0 {
             let kind: Vec<u32> = rb.read(dev, q, &set.kind, n);
             self.update_kinds(kind);
         }
@@ -467,7 +467,7 @@ impl Solver for GpuSolver {
             if self.time() < target && self.clock.dt_last < floor {
                 self.try_read_state()?;
                 let i = (0..self.host.len())
-                    .filter(|&i| self.host.kind[i] <= crate::physics::KIND_SOIL)
+                    .filter(|&i| crate::physics::is_mobile(self.host.kind[i]))
                     .max_by(|&a, &b| {
                         let v = |i: usize| self.host.vel[i].length();
                         v(a).partial_cmp(&v(b)).unwrap_or(std::cmp::Ordering::Equal)

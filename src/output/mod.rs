@@ -49,6 +49,7 @@ pub const SERIES_COLUMNS: &[&str] = &[
     "uplift_rate",
     "mass_in",
     "mass_out",
+    "mass_sediment",
 ];
 
 /// One row of series.csv. Quantities a case does not define are NaN (written `nan`).
@@ -74,6 +75,8 @@ pub struct SeriesRow {
     /// Water mass added by the inflow and removed by the outflow so far [kg/m].
     pub mass_in: f64,
     pub mass_out: f64,
+    /// Eroded soil (sediment) in suspension now [kg/m]; part of mass_soil.
+    pub mass_sediment: f64,
 }
 
 impl SeriesRow {
@@ -86,7 +89,7 @@ impl SeriesRow {
             }
         };
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             f(self.t),
             f(self.dt),
             self.step,
@@ -105,6 +108,7 @@ impl SeriesRow {
             f(self.uplift_rate),
             f(self.mass_in),
             f(self.mass_out),
+            f(self.mass_sediment),
         )
     }
 }
@@ -203,6 +207,25 @@ pub struct Summary {
     pub flow: Option<FlowSummary>,
     /// Heave detection, for cases with a `[failure]` table.
     pub failure: Option<FailureSummary>,
+    /// The erosion law and what it washed out, for cases with an `[erosion]` table.
+    pub erosion: Option<ErosionSummary>,
+}
+
+/// summary.json `erosion`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ErosionSummary {
+    /// Upward local hydraulic gradient that detaches a free grain.
+    pub critical_gradient: f64,
+    /// Effective pressure [Pa] below which a grain is free.
+    pub contact_pressure_pa: f64,
+    /// First series row with sediment: its time and head difference (null when none).
+    pub first_time_s: Option<f64>,
+    pub first_head_difference_m: Option<f64>,
+    /// Largest and final sediment mass over the series rows [kg/m], and the largest as a
+    /// fraction of the soil mass.
+    pub max_mass_kg_per_m: f64,
+    pub max_fraction_of_soil: f64,
+    pub final_mass_kg_per_m: f64,
 }
 
 /// summary.json `flow`.

@@ -17,7 +17,23 @@ pub const KIND_GRID: u32 = 4;
 /// A spare slot: a water particle not yet added by the inflow, or one the outflow removed.
 /// Idle particles are in no grid cell, so no pass sees them, and they do not move.
 pub const KIND_IDLE: u32 = 5;
-pub const KIND_NAMES: [&str; 6] = ["water", "soil", "wall", "pile", "grid", "idle"];
+/// Eroded soil (`[erosion]`): a grain detached from the skeleton by seepage. It keeps the
+/// soil's mass, density and drag but carries no shear stress, and it rejoins the skeleton
+/// (kind soil again) where it settles (`erosion_step`).
+pub const KIND_SEDIMENT: u32 = 6;
+pub const KIND_NAMES: [&str; 7] = ["water", "soil", "wall", "pile", "grid", "idle", "sediment"];
+
+/// The soil phase that moves: the skeleton and its eroded grains.
+#[inline]
+pub fn is_soil_phase(kind: u32) -> bool {
+    kind == KIND_SOIL || kind == KIND_SEDIMENT
+}
+
+/// Particles that are integrated in time: water and the moving soil phase.
+#[inline]
+pub fn is_mobile(kind: u32) -> bool {
+    kind == KIND_WATER || is_soil_phase(kind)
+}
 
 /// Walls and pile: fixed, impermeable, seen by both phases.
 #[inline]
@@ -31,10 +47,10 @@ pub fn is_soil_wall(kind: u32) -> bool {
     (KIND_WALL..=KIND_GRID).contains(&kind)
 }
 
-/// What the water sees as porous soil (drag): free and held soil.
+/// What the water sees as porous soil (drag): free, eroded and held soil.
 #[inline]
 pub fn is_porous(kind: u32) -> bool {
-    kind == KIND_SOIL || kind == KIND_GRID
+    is_soil_phase(kind) || kind == KIND_GRID
 }
 
 /// Every constant a pass needs, in f32 as the GPU will see it. `#[repr(C)]`, scalars only, so
@@ -106,6 +122,10 @@ pub struct Params {
     pub outflow_x1: f32,
     pub outflow_y0: f32,
     pub outflow_y1: f32,
+    // Erosion (`erosion_step`): the upward local hydraulic gradient that detaches a free
+    // grain (0 = no erosion), and the soil density at the contact pressure (eq. 19).
+    pub erosion_gradient: f32,
+    pub rho_contact_s: f32,
 }
 
 /// The derived constants of a case in f64, for reports (`seepsph check`, summary.json).
@@ -305,6 +325,12 @@ impl Params {
                 p.drag_s = if paper { drag_w } else { s.porosity * drag_w } as f32;
                 p.buoyancy_fraction = if paper { 1.0 } else { 1.0 - s.porosity } as f32;
             }
+            if let (Some(e), true) = (&case.erosion, case.water.is_some()) {
+                p.erosion_gradient = e.critical_gradient.unwrap_or(d.critical_gradient) as f32;
+                let pd = e.contact_pressure.unwrap_or(d.submerged_unit_weight * dx);
+                // Inverse of eq. 19.
+                p.rho_contact_s = (s.density * (1.0 + pd / d.bulk_modulus)) as f32;
+            }
         } else {
             p.rho0_s = 1.0;
         }
@@ -372,6 +398,31 @@ pub fn tait_density(pr: f64, p: &Params) -> f64 {
 #[inline]
 pub fn hooke_pressure(rho: f32, p: &Params) -> f32 {
     (p.bulk_k * (rho / p.rho0_s - 1.0)).max(p.p_apex)
+}
+
+/// The erosion law (`[erosion]`, README "Erosion"), applied to each moving soil-phase
+/// particle at the end of a step; returns its new kind. A grain is free when it carries
+/// less effective pressure than `contact_pressure` (about the weight of one layer of grains:
+/// density below `rho_contact_s`, eq. 19): the top layer of the bed, or any grain of soil
+/// that seepage has relieved of its load. A free skeleton grain under an upward local
+/// hydraulic gradient `i_up` (`cpu::momentum`) of at least `erosion_gradient` detaches: the
+/// quick condition of Terzaghi applied grain by grain. Sediment that is pressed into contact
+/// again (density at least `rho_contact_s`) while the gradient is below critical is
+/// deposited: it rejoins the skeleton, with no stress.
+#[inline]
+pub fn erosion_step(kind: u32, rho: f32, i_up: f32, p: &Params) -> u32 {
+    if p.erosion_gradient <= 0.0 {
+        return kind;
+    }
+    let lifted = i_up >= p.erosion_gradient;
+    let free = rho < p.rho_contact_s;
+    if kind == KIND_SOIL && lifted && free {
+        KIND_SEDIMENT
+    } else if kind == KIND_SEDIMENT && !lifted && !free {
+        KIND_SOIL
+    } else {
+        kind
+    }
 }
 
 /// sqrt(J2) of a plane-strain deviatoric stress (sxx, syy, sxy, szz).

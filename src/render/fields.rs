@@ -1,7 +1,9 @@
 //! What a frame colours: the phase colours, the scalar fields, the colour map and the
 //! accumulated shear strain of the soil (from displacements, by least squares).
 
-use crate::physics::{KIND_GRID, KIND_PILE, KIND_SOIL, KIND_WALL, KIND_WATER};
+use crate::physics::{
+    is_soil_phase, KIND_GRID, KIND_PILE, KIND_SEDIMENT, KIND_SOIL, KIND_WALL, KIND_WATER,
+};
 use crate::state::State;
 use rayon::prelude::*;
 
@@ -48,8 +50,8 @@ impl ColorBy {
         match self {
             ColorBy::Phase => false,
             ColorBy::Pressure => kind == KIND_WATER,
-            ColorBy::Speed => kind == KIND_WATER || kind == KIND_SOIL,
-            ColorBy::ShearStrain | ColorBy::Displacement => kind == KIND_SOIL,
+            ColorBy::Speed => kind == KIND_WATER || is_soil_phase(kind),
+            ColorBy::ShearStrain | ColorBy::Displacement => is_soil_phase(kind),
         }
     }
 
@@ -67,6 +69,8 @@ pub const SOIL: [u8; 4] = [228, 184, 106, 255];
 pub const WALL: [u8; 4] = [128, 128, 128, 255];
 pub const PILE: [u8; 4] = [45, 45, 52, 255];
 pub const GRID: [u8; 4] = [160, 128, 78, 255];
+/// Eroded soil: a deep rust red, so that the washed-out sand stands out from the bed.
+pub const SEDIMENT: [u8; 4] = [196, 72, 30, 255];
 /// Water under the soil in the soil-field modes.
 pub const WATER_PALE: [u8; 4] = [170, 200, 240, 255];
 
@@ -78,6 +82,7 @@ pub fn phase_color(kind: u32) -> [u8; 4] {
         KIND_WALL => WALL,
         KIND_PILE => PILE,
         KIND_GRID => GRID,
+        KIND_SEDIMENT => SEDIMENT,
         _ => [255, 0, 255, 255],
     }
 }
@@ -147,7 +152,7 @@ pub fn field_values(st: &State, by: ColorBy, dx: f64) -> Vec<f32> {
 pub fn shear_strain(st: &State, dx: f64) -> Vec<f32> {
     let r = 3.0 * dx as f32;
     let soilish: Vec<usize> = (0..st.len())
-        .filter(|&i| st.kind[i] == KIND_SOIL || st.kind[i] == KIND_GRID)
+        .filter(|&i| is_soil_phase(st.kind[i]) || st.kind[i] == KIND_GRID)
         .collect();
     if soilish.is_empty() {
         return vec![f32::NAN; st.len()];
@@ -170,7 +175,7 @@ pub fn shear_strain(st: &State, dx: f64) -> Vec<f32> {
     let mut out = vec![f32::NAN; st.len()];
     let vals: Vec<(usize, f32)> = soilish
         .par_iter()
-        .filter(|&&i| st.kind[i] == KIND_SOIL)
+        .filter(|&&i| is_soil_phase(st.kind[i]))
         .map(|&i| {
             let (cx, cy) = cell(st.pos0[i]);
             let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);

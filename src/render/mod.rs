@@ -14,7 +14,7 @@ pub use fields::ColorBy;
 pub use gpu::{Instance, Rect};
 
 use crate::gpu::{ContextOptions, GpuError};
-use crate::physics::{KIND_GRID, KIND_PILE, KIND_SOIL, KIND_WALL, KIND_WATER};
+use crate::physics::{KIND_GRID, KIND_PILE, KIND_SEDIMENT, KIND_SOIL, KIND_WALL, KIND_WATER};
 use crate::state::State;
 use fields::*;
 use image::RgbaImage;
@@ -161,7 +161,7 @@ pub fn instances(
     };
     match by {
         ColorBy::Phase | ColorBy::Pressure => {
-            for k in [KIND_WALL, KIND_PILE, KIND_GRID, KIND_SOIL] {
+            for k in [KIND_WALL, KIND_PILE, KIND_GRID, KIND_SOIL, KIND_SEDIMENT] {
                 push(&mut out, k, None);
             }
             let n_base = out.len();
@@ -174,7 +174,14 @@ pub fn instances(
             (out, n_base)
         }
         _ => {
-            for k in [KIND_WALL, KIND_PILE, KIND_WATER, KIND_GRID, KIND_SOIL] {
+            for k in [
+                KIND_WALL,
+                KIND_PILE,
+                KIND_WATER,
+                KIND_GRID,
+                KIND_SOIL,
+                KIND_SEDIMENT,
+            ] {
                 push(&mut out, k, None);
             }
             let n = out.len();
