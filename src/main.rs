@@ -221,9 +221,13 @@ enum Cmd {
         /// Output folder.
         #[arg(long, default_value = "runs/validate")]
         out: PathBuf,
-        /// Coarser / shorter runs where the measure allows (same tolerances).
-        #[arg(long)]
+        /// Coarser / shorter runs where the measure allows (same tolerances); what CI runs.
+        #[arg(long, conflicts_with = "fine")]
         quick: bool,
+        /// The finer resolution-convergence runs (collapse at dx = 2 mm, quick condition at
+        /// 5 mm: about 80 min here), beyond the default's 30-minute budget.
+        #[arg(long)]
+        fine: bool,
     },
     /// Re-render the frames of a run from its VTK files (DIR/particles.pvd), no simulation.
     Render {
@@ -651,6 +655,7 @@ fn main() -> ExitCode {
             gpu,
             out,
             quick,
+            fine,
         } => {
             use seepsph::validate;
             let opts = validate::Options {
@@ -662,6 +667,7 @@ fn main() -> ExitCode {
                 gpu: gpu.options(),
                 out,
                 quick,
+                fine,
                 root: PathBuf::from("."),
             };
             match validate::run_cases(&names, &opts) {

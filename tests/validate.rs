@@ -10,6 +10,7 @@ fn opts(out: PathBuf, root: PathBuf) -> Options {
         gpu: Default::default(),
         out,
         quick: true,
+        fine: false,
         root,
     }
 }
@@ -48,7 +49,7 @@ fn hydrostatic_quick_end_to_end() {
     )
     .unwrap();
     for k in [
-        "date", "quick", "backend", "cases", "passed", "failed", "pass", "wall_s",
+        "date", "quick", "fine", "backend", "cases", "passed", "failed", "pass", "wall_s",
     ] {
         assert!(j.get(k).is_some(), "validation.json lacks {k}");
     }

@@ -77,14 +77,14 @@ pub fn furthest(st: &State, dx: f64) -> f64 {
 }
 
 pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
-    let quick = ctx.quick();
+    let fine = ctx.fine();
     // reference rows: (0, run-out m), (1, height at the wall m)
     let r = read_xy(&ctx.reference(REFERENCE))?;
     let get = |k: f64| r.iter().find(|p| p.0 == k).map(|p| p.1).unwrap_or(f64::NAN);
     let (ref_runout, ref_height) = (get(0.0), get(1.0));
-    // Full: dx = 2 mm (5000 soil particles); quick: the case's 4 mm.
+    // --fine: dx = 2 mm (5000 soil particles); standard and quick: the case's 4 mm.
     let case = ctx.load(FILE, |c| {
-        if !quick {
+        if fine {
             c.resolution.dx = 0.002;
         }
         c.run.t_end = 1.0;

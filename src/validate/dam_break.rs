@@ -43,7 +43,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     let quick = ctx.quick();
     let reference = read_xy(&ctx.reference(REFERENCE))?;
     let mm = read_xy(&ctx.reference(MARTIN_MOYCE))?;
-    // Full: dx = 2.5 mm (58 particles across L); quick: the case's 5 mm (29 across).
+    // Standard and --fine: dx = 2.5 mm (58 particles across L); quick: the case's 5 mm (29 across).
     let case = ctx.load(FILE, |c| {
         if !quick {
             c.resolution.dx = 0.0025;

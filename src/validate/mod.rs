@@ -44,6 +44,9 @@ pub struct Options {
     pub out: PathBuf,
     /// Coarser / shorter runs where the measure allows; same tolerances.
     pub quick: bool,
+    /// The resolution-convergence runs (finer than the default, beyond its 30-minute
+    /// budget); same tolerances. Not with `quick`.
+    pub fine: bool,
     /// Folder holding `cases/` and `reference/` (the repository root).
     pub root: PathBuf,
 }
@@ -158,6 +161,7 @@ pub struct CaseReport {
 pub struct Report {
     pub date: String,
     pub quick: bool,
+    pub fine: bool,
     pub backend: Backend,
     pub seepsph_version: String,
     pub cases: Vec<CaseReport>,
@@ -224,6 +228,11 @@ pub struct Ctx<'a> {
 impl Ctx<'_> {
     pub fn quick(&self) -> bool {
         self.opts.quick
+    }
+
+    /// `--fine`: the finer resolutions of the convergence runs.
+    pub fn fine(&self) -> bool {
+        self.opts.fine && !self.opts.quick
     }
 
     /// Where a case file is: `root/file`.
@@ -474,6 +483,7 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
     let report = Report {
         date: utc_now(),
         quick: opts.quick,
+        fine: opts.fine && !opts.quick,
         backend: opts.backend,
         seepsph_version: env!("CARGO_PKG_VERSION").into(),
         passed,
@@ -622,7 +632,13 @@ pub fn table(r: &Report) -> String {
         "{} of {} cases pass ({}, {})\n",
         r.passed,
         r.passed + r.failed,
-        if r.quick { "quick" } else { "full" },
+        if r.quick {
+            "quick"
+        } else if r.fine {
+            "fine"
+        } else {
+            "standard"
+        },
         r.date
     ));
     s

@@ -86,9 +86,10 @@ pub fn onset(samples: &[(f64, f64, f64)], window: f64, onset: f64, i08: f64) -> 
 }
 
 pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
-    let quick = ctx.quick();
+    // --fine: the case's dx = 5 mm (66 min); standard and quick: dx = 1 cm (8 min).
+    let fine = ctx.fine();
     let case = ctx.load(FILE, |c| {
-        if quick {
+        if !fine {
             c.resolution.dx = 0.01;
         }
     })?;

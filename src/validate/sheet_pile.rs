@@ -241,17 +241,19 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
              the heave onset cannot be measured"
         ));
     }
-    // --quick: the head rises twice as fast (4 cm/s) and the run stops at 3 s, past the
-    // cap of the head; the onset head is insensitive to the rate (README "The flagship":
-    // 0.170 m at 4 cm/s, 0.168 m at 2 cm/s, 0.175 m at 1 cm/s).
+    // The flagship run up to 5 s, past the onset (3.2 s), without frames: the onset is
+    // that of the whole run, which is deterministic. --quick: the head rises twice as fast
+    // (4 cm/s) and the run stops at 3 s; the onset head is insensitive to the rate (README
+    // "The flagship": 0.170 m at 4 cm/s, 0.168 m at 2 cm/s, 0.175 m at 1 cm/s).
     let quick = ctx.quick();
     let case = ctx.load(FILE, |c| {
+        c.run.frame_every = 0.0;
+        c.run.t_end = c.run.t_end.min(5.0);
         if quick {
             if let Some(f) = c.inflow.as_mut() {
                 f.rise_rate = 0.04;
             }
             c.run.t_end = 3.0;
-            c.run.frame_every = 0.0;
         }
     })?;
     let dx = case.resolution.dx;
