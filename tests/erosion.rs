@@ -45,6 +45,41 @@ fn params(c: &case::CaseFile) -> Params {
     sim::setup(c).params
 }
 
+/// The water rising through the bed at 2 cm/s: a gradient n v / k = 14, far above i_c.
+fn upward_pulse(st: &mut seepsph::state::State) {
+    for i in 0..st.len() {
+        if st.kind[i] == KIND_WATER {
+            st.vel[i] = glam::Vec2::new(0.0, 0.02);
+        }
+    }
+}
+
+/// `sim::run` of `c` with `solver` to `t_end` into a temporary folder (kept alive with it).
+fn run_to(
+    c: &case::CaseFile,
+    solver: &mut CpuSolver,
+    t_end: f64,
+) -> (sim::RunResult, tempfile::TempDir) {
+    let s = sim::setup(c);
+    let dir = tempfile::tempdir().unwrap();
+    let limits = sim::RunLimits {
+        t_end,
+        max_steps: 0,
+    };
+    let r = sim::run(
+        c,
+        std::path::Path::new("test"),
+        solver,
+        s.derived,
+        &s.params,
+        limits,
+        dir.path(),
+        false,
+    )
+    .unwrap();
+    (r, dir)
+}
+
 #[test]
 fn law_detaches_free_lifted_grains_and_deposits_pressed_ones() {
     let p = params(&bed("[erosion]"));
@@ -158,11 +193,7 @@ fn a_pulse_of_upward_seepage_washes_the_top_out_and_it_settles_back() {
     let p = s.params;
     let dx = c.resolution.dx as f32;
     let mut st = s.state;
-    for i in 0..st.len() {
-        if st.kind[i] == KIND_WATER {
-            st.vel[i] = glam::Vec2::new(0.0, 0.02);
-        }
-    }
+    upward_pulse(&mut st);
     let mut cpu = CpuSolver::new(p, st);
     let (mut most, mut first_deepest, mut rose) = (0usize, f32::NAN, 0.0f32);
     for k in 1..=300u64 {
@@ -220,28 +251,9 @@ fn the_run_reports_the_sediment_in_series_and_summary() {
     c.run.output_interval = 0.001;
     let s = sim::setup(&c);
     let mut st = s.state.clone();
-    for i in 0..st.len() {
-        if st.kind[i] == KIND_WATER {
-            st.vel[i] = glam::Vec2::new(0.0, 0.02);
-        }
-    }
+    upward_pulse(&mut st);
     let mut cpu = CpuSolver::new(s.params, st);
-    let dir = tempfile::tempdir().unwrap();
-    let limits = sim::RunLimits {
-        t_end: 0.03,
-        max_steps: 0,
-    };
-    let r = sim::run(
-        &c,
-        std::path::Path::new("test"),
-        &mut cpu,
-        s.derived,
-        &s.params,
-        limits,
-        dir.path(),
-        false,
-    )
-    .unwrap();
+    let (r, dir) = run_to(&c, &mut cpu, 0.03);
     assert!(r.error.is_none(), "{:?}", r.error);
     let text = std::fs::read_to_string(dir.path().join("series.csv")).unwrap();
     let mut lines = text.lines();
@@ -273,22 +285,7 @@ fn the_run_reports_the_sediment_in_series_and_summary() {
     let c = bed("");
     let s = sim::setup(&c);
     let mut cpu = CpuSolver::new(s.params, s.state);
-    let dir = tempfile::tempdir().unwrap();
-    let limits = sim::RunLimits {
-        t_end: 0.001,
-        max_steps: 0,
-    };
-    let r = sim::run(
-        &c,
-        std::path::Path::new("test"),
-        &mut cpu,
-        s.derived,
-        &s.params,
-        limits,
-        dir.path(),
-        false,
-    )
-    .unwrap();
+    let (r, _dir) = run_to(&c, &mut cpu, 0.001);
     assert!(r.summary.erosion.is_none());
 }
 
