@@ -15,6 +15,52 @@ pub struct BenchResult {
     pub steps: u64,
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
+    /// Each pass timed alone (`--passes`), empty otherwise.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub passes: Vec<PassTime>,
+}
+
+/// One pass of a step timed alone on the state the timed steps left.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassTime {
+    /// The CPU function's name (`cpu::PASSES`); the GPU pass of the same name.
+    pub pass: String,
+    pub calls_per_step: u32,
+    pub ms_per_call: f64,
+    /// calls_per_step x ms_per_call over the mean step time of the timed run.
+    pub share_of_step: f64,
+}
+
+/// Times each pass is run (one command buffer on the GPU) for `--passes`.
+pub const PASS_REPS: u32 = 20;
+
+/// Time each pass of `solver` alone (`Solver::pass_times`), then put the solver back as it
+/// was; `step_s` is the mean step time the shares are taken of.
+pub fn pass_times(
+    solver: &mut dyn Solver,
+    reps: u32,
+    step_s: f64,
+) -> Result<Vec<PassTime>, crate::cpu::StepError> {
+    let snap = solver.snapshot();
+    let times = solver.pass_times(reps)?;
+    solver
+        .restore(&snap)
+        .map_err(|message| crate::cpu::StepError::Gpu {
+            step: snap.steps,
+            time: snap.time,
+            adapter: solver.adapter().name,
+            message: format!("restoring the state after the pass timing: {message}"),
+        })?;
+    Ok(crate::cpu::PASSES
+        .iter()
+        .zip(times)
+        .map(|(&(pass, calls), s)| PassTime {
+            pass: pass.into(),
+            calls_per_step: calls,
+            ms_per_call: s * 1e3,
+            share_of_step: calls as f64 * s / step_s,
+        })
+        .collect())
 }
 
 /// Steps excluded from the timing (pipeline compilation, first allocations, caches).
@@ -44,6 +90,7 @@ pub fn measure(
         steps: done,
         wall_s,
         particle_steps_per_s: particles as f64 * done as f64 / wall_s,
+        passes: Vec::new(),
     })
 }
 
@@ -76,6 +123,40 @@ pub fn table(results: &[BenchResult]) -> String {
             "{:<5} {:<44} {:>8} {:>9} {:>6} {:>9.3} {:>15.4e} {:>9}\n",
             r.backend, name, r.dx, r.particles, r.steps, r.wall_s, r.particle_steps_per_s, ratio
         );
+    }
+    out
+}
+
+/// The `--passes` table: ms per call of each pass, its share of a step, and the GPU's time
+/// over the CPU's for the same pass and dx.
+pub fn pass_table(results: &[BenchResult]) -> String {
+    let mut out = format!(
+        "{:<5} {:>8} {:<20} {:>10} {:>11} {:>9} {:>9}\n",
+        "back", "dx", "pass", "calls/step", "ms/call", "of step", "gpu/cpu"
+    );
+    for r in results {
+        let cpu = results.iter().find(|c| c.backend == "cpu" && c.dx == r.dx);
+        for p in &r.passes {
+            let ratio = match (r.backend.as_str(), cpu) {
+                ("gpu", Some(c)) => c
+                    .passes
+                    .iter()
+                    .find(|q| q.pass == p.pass)
+                    .map(|q| format!("{:.2}", p.ms_per_call / q.ms_per_call))
+                    .unwrap_or_else(|| "-".into()),
+                _ => "-".into(),
+            };
+            out += &format!(
+                "{:<5} {:>8} {:<20} {:>10} {:>11.3} {:>8.1}% {:>9}\n",
+                r.backend,
+                r.dx,
+                p.pass,
+                p.calls_per_step,
+                p.ms_per_call,
+                100.0 * p.share_of_step,
+                ratio
+            );
+        }
     }
     out
 }

@@ -166,6 +166,10 @@ enum Cmd {
         backend: Vec<Backend>,
         #[command(flatten)]
         gpu: GpuArgs,
+        /// Also time each pass of a step alone (grid, density, stress, momentum, time
+        /// step, integrate; 20 calls each on the state the timed steps left).
+        #[arg(long)]
+        passes: bool,
         /// Also write the results as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -392,6 +396,7 @@ fn bench(
     steps: u64,
     backends: &[Backend],
     gpu: &GpuArgs,
+    passes: bool,
     json: Option<&Path>,
 ) -> ExitCode {
     let base = match case::load_validated(case_path) {
@@ -429,7 +434,19 @@ fn bench(
                     return ExitCode::from(2);
                 }
             };
-            match seepsph::bench::measure(solver.as_mut(), dx, n, steps) {
+            let measured =
+                seepsph::bench::measure(solver.as_mut(), dx, n, steps).and_then(|mut r| {
+                    if passes {
+                        let step_s = r.wall_s / r.steps.max(1) as f64;
+                        r.passes = seepsph::bench::pass_times(
+                            solver.as_mut(),
+                            seepsph::bench::PASS_REPS,
+                            step_s,
+                        )?;
+                    }
+                    Ok(r)
+                });
+            match measured {
                 Ok(r) => {
                     eprintln!(
                         "{} dx = {dx}: {:.4e} particle-steps/s",
@@ -445,6 +462,9 @@ fn bench(
         }
     }
     print!("{}", seepsph::bench::table(&results));
+    if passes {
+        print!("\n{}", seepsph::bench::pass_table(&results));
+    }
     if let Some(path) = json {
         let v = serde_json::json!({ "case": base.name, "results": results });
         let text = serde_json::to_string_pretty(&v).expect("results serialise");
@@ -639,8 +659,17 @@ fn main() -> ExitCode {
             steps,
             backend,
             gpu,
+            passes,
             json,
-        } => bench(&case_path, &dx, steps, &backend, &gpu, json.as_deref()),
+        } => bench(
+            &case_path,
+            &dx,
+            steps,
+            &backend,
+            &gpu,
+            passes,
+            json.as_deref(),
+        ),
         Cmd::Render {
             dir,
             frame,

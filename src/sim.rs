@@ -35,6 +35,10 @@ pub trait Solver {
     }
     fn backend(&self) -> &'static str;
     fn adapter(&self) -> Adapter;
+    /// Mean wall time [s] of each pass of a step (`cpu::PASSES`, in order), each run alone
+    /// `reps` times on the current state. It may overwrite the rates, the predictor's output
+    /// and the GPU's clock: `bench::pass_times` restores a snapshot after it.
+    fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError>;
     /// Everything needed to continue exactly from here (a checkpoint).
     fn snapshot(&mut self) -> SolverSnapshot;
     /// Continue from a snapshot taken by the same backend on the same case.
@@ -88,6 +92,9 @@ impl Solver for CpuSolver {
             name: format!("cpu (rayon, {} threads)", rayon::current_num_threads()),
             backend: "cpu".into(),
         }
+    }
+    fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
+        Ok(CpuSolver::pass_times(self, reps))
     }
     fn snapshot(&mut self) -> SolverSnapshot {
         SolverSnapshot {

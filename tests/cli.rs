@@ -790,3 +790,63 @@ fn zero_steps_or_threads_exit_2() {
         assert!(!out.exists(), "{flag} 0 must write nothing");
     }
 }
+
+/// `bench --passes --json`: the documented fields, every pass of a step in step order with a
+/// positive time, and the pass table on stdout.
+#[test]
+fn bench_json_has_the_documented_fields_and_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let out = seepsph(&[
+        "bench",
+        "--case",
+        "cases/hydrostatic.toml",
+        "--steps",
+        "3",
+        "--backend",
+        "cpu",
+        "--passes",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "bench failed: {}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("calls/step") && stdout.contains("density_strain_rate"),
+        "no pass table on stdout:\n{stdout}"
+    );
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["case"], "hydrostatic");
+    let r = &v["results"][0];
+    for key in [
+        "backend",
+        "adapter",
+        "dx",
+        "particles",
+        "steps",
+        "wall_s",
+        "particle_steps_per_s",
+    ] {
+        assert!(!r[key].is_null(), "results[0].{key} missing: {r}");
+    }
+    assert_eq!(r["steps"], 3);
+    let passes = r["passes"].as_array().expect("results[0].passes");
+    let names: Vec<&str> = passes.iter().map(|p| p["pass"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "grid",
+            "density_strain_rate",
+            "stress_rate",
+            "momentum",
+            "time_step",
+            "integrate"
+        ]
+    );
+    for p in passes {
+        let ms = p["ms_per_call"].as_f64().unwrap();
+        let share = p["share_of_step"].as_f64().unwrap();
+        assert!(ms > 0.0 && share > 0.0, "pass {p}");
+        assert!(p["calls_per_step"].as_u64().unwrap() >= 1, "pass {p}");
+    }
+}

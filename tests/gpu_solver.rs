@@ -451,6 +451,67 @@ fn gpu_runs_are_bit_identical() {
     }
 }
 
+/// `bench --passes` times every pass alone between the bench's steps: afterwards the run
+/// must go on bit for bit as if it had not (the snapshot it restores), on both backends.
+#[test]
+fn pass_timing_leaves_the_run_unchanged() {
+    let name = "kodaka2001.toml";
+    let (params, state, _) = setup(name);
+    let make_on = |backend: &str| -> Box<dyn Solver> {
+        match backend {
+            "cpu" => Box::new(CpuSolver::new(params, state.clone())),
+            _ => Box::new(gpu_solver(params, state.clone())),
+        }
+    };
+    for backend in ["cpu", "gpu"] {
+        let make = || make_on(backend);
+        let mut timed = make();
+        timed.advance(INF, 30).unwrap();
+        let passes = seepsph::bench::pass_times(timed.as_mut(), 3, 1.0).unwrap();
+        let names: Vec<&str> = passes.iter().map(|p| p.pass.as_str()).collect();
+        let expected: Vec<&str> = seepsph::cpu::PASSES.iter().map(|p| p.0).collect();
+        assert_eq!(names, expected, "{backend}: the passes timed");
+        for p in &passes {
+            assert!(
+                p.ms_per_call.is_finite() && p.ms_per_call > 0.0,
+                "{backend}: {} took {} ms per call",
+                p.pass,
+                p.ms_per_call
+            );
+        }
+        assert_eq!(timed.steps(), 30, "{backend}: the timing took no step");
+        timed.advance(INF, 60).unwrap();
+        let mut plain = make();
+        plain.advance(INF, 60).unwrap();
+        assert_eq!(
+            timed.time().to_bits(),
+            plain.time().to_bits(),
+            "{backend}: time {} against {}",
+            timed.time(),
+            plain.time()
+        );
+        let (a, b) = (timed.state().by_id(), plain.state().by_id());
+        let bits_rho = |s: &State| s.rho.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let bits_stress = |s: &State| {
+            s.stress
+                .iter()
+                .map(|v| v.map(f32::to_bits))
+                .collect::<Vec<_>>()
+        };
+        for (what, d) in [
+            ("pos", first_diff(&bits2(&a.pos), &bits2(&b.pos))),
+            ("vel", first_diff(&bits2(&a.vel), &bits2(&b.vel))),
+            ("rho", first_diff(&bits_rho(&a), &bits_rho(&b))),
+            ("stress", first_diff(&bits_stress(&a), &bits_stress(&b))),
+        ] {
+            assert!(
+                d.is_none(),
+                "{backend}: after the pass timing the run differs in {what} at index {d:?}"
+            );
+        }
+    }
+}
+
 fn seepsph(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_seepsph"));
     c.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));

@@ -602,6 +602,9 @@ impl Solver for Saboteur {
     fn restore(&mut self, s: &checkpoint::SolverSnapshot) -> Result<(), String> {
         Solver::restore(&mut self.inner, s)
     }
+    fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
+        Ok(self.inner.pass_times(reps))
+    }
 }
 
 #[test]

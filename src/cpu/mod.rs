@@ -23,6 +23,17 @@ use crate::state::State;
 use glam::Vec2;
 use integrate::Stage;
 
+/// The passes of a step as `pass_times` (both backends) reports them, with the number of
+/// calls one step makes of each (the module doc's order).
+pub const PASSES: [(&str, u32); 6] = [
+    ("grid", 2),
+    ("density_strain_rate", 2),
+    ("stress_rate", 2),
+    ("momentum", 2),
+    ("time_step", 1),
+    ("integrate", 2),
+];
+
 /// Rates and per-stage auxiliaries of every particle.
 #[derive(Debug, Clone, Default)]
 pub struct Rates {
@@ -188,6 +199,33 @@ impl CpuSolver {
         density::density_strain_rate(state, grid, p, rates);
         stress::stress_rate(state, p, rates);
         momentum::momentum(state, grid, p, rates);
+    }
+
+    /// Mean wall time [s] of each pass of a step (`PASSES`), each run alone `reps` times on
+    /// the current state, in that order: where a step's time goes. Overwrites the grid and
+    /// the rates only (the next step recomputes both); the state is untouched.
+    pub fn pass_times(&mut self, reps: u32) -> Vec<f64> {
+        let p = self.params;
+        let reps = reps.max(1);
+        let (st, grid, rates) = (&self.state, &mut self.grid, &mut self.rates);
+        let mut out = st.clone();
+        let timed = |f: &mut dyn FnMut()| {
+            let t0 = std::time::Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t0.elapsed().as_secs_f64() / reps as f64
+        };
+        let t_grid = timed(&mut || grid.build(&st.pos, &st.kind, &p));
+        let t_density = timed(&mut || density::density_strain_rate(st, grid, &p, rates));
+        let t_stress = timed(&mut || stress::stress_rate(st, &p, rates));
+        let t_momentum = timed(&mut || momentum::momentum(st, grid, &p, rates));
+        let mut dt = 0.0;
+        let t_dt = timed(&mut || dt = timestep::time_step(st, rates, &p, self.phases));
+        let dt = if dt.is_finite() { dt } else { 0.0 };
+        let t_int =
+            timed(&mut || integrate::integrate(st, rates, dt, Stage::Predictor, &p, &mut out));
+        vec![t_grid, t_density, t_stress, t_momentum, t_dt, t_int]
     }
 
     /// One predictor-corrector step; the time step is chosen from the rates at y^n, capped

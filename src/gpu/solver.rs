@@ -244,6 +244,67 @@ impl GpuSolver {
             .encode(&mut pass, &self.integrate_groups[k][1], self.n);
     }
 
+    /// Mean wall time [s] of each pass of a step (`cpu::PASSES`, in order), each recorded
+    /// `reps` times on set `current` into one command buffer, submitted and waited for.
+    /// Overwrites the rates, the other set and the clock: restore a snapshot after it.
+    pub fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
+        let reps = reps.max(1);
+        let (k, n) = (self.current, self.n);
+        let g = &self.rate_groups[k];
+        let ps = &self.passes;
+        let in_pass = |enc: &mut wgpu::CommandEncoder, f: &dyn Fn(&mut wgpu::ComputePass<'_>)| {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("pass timing"),
+                timestamp_writes: None,
+            });
+            f(&mut pass);
+        };
+        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 6] = [
+            &|enc| self.grids[k].encode(&ps.grid, enc),
+            &|enc| in_pass(enc, &|pass| ps.density.encode(pass, &g.density, n)),
+            &|enc| in_pass(enc, &|pass| ps.stress.encode(pass, &g.stress, n)),
+            &|enc| in_pass(enc, &|pass| ps.momentum.encode(pass, &g.momentum, n)),
+            &|enc| in_pass(enc, &|pass| ps.timestep.encode(pass, &g.timestep, n)),
+            &|enc| {
+                in_pass(enc, &|pass| {
+                    ps.integrate.encode(pass, &self.integrate_groups[k][0], n)
+                })
+            },
+        ];
+        let device = &self.ctx.device;
+        let wait = || {
+            device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map(|_| ())
+                .map_err(|e| format!("waiting for the GPU failed: {e}"))
+        };
+        let mut times = Vec::with_capacity(records.len());
+        let mut fault = None;
+        for record in records {
+            // Drain earlier work so that only this pass is timed.
+            if let Err(e) = wait() {
+                fault = Some(e);
+                break;
+            }
+            let t0 = std::time::Instant::now();
+            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("pass timing"),
+            });
+            for _ in 0..reps {
+                record(&mut enc);
+            }
+            self.ctx.queue.submit([enc.finish()]);
+            if let Err(e) = wait() {
+                fault = Some(e);
+                break;
+            }
+            times.push(t0.elapsed().as_secs_f64() / reps as f64);
+        }
+        self.host_fresh = false;
+        self.fault_check(fault)?;
+        Ok(times)
+    }
+
     /// Record and submit `count` steps (the clock stops them at its target), then read the
     /// clock back. A lost device, an out-of-memory or a validation error is returned.
     fn run_batch(&mut self, count: u64) -> Result<(), StepError> {
@@ -589,6 +650,10 @@ impl Solver for GpuSolver {
 
     fn backend(&self) -> &'static str {
         "gpu"
+    }
+
+    fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
+        GpuSolver::pass_times(self, reps)
     }
 
     fn adapter(&self) -> Adapter {

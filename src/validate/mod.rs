@@ -404,6 +404,9 @@ impl Solver for Sampled<'_, '_> {
     fn adapter(&self) -> Adapter {
         self.inner.adapter()
     }
+    fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
+        self.inner.pass_times(reps)
+    }
 }
 
 /// Run the named cases (`["all"]` = every case). `Err` = bad input (exit 2).
