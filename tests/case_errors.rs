@@ -1215,6 +1215,31 @@ const FLOAT_FIELDS: &[&str] = &[
     "run.cfl",
 ];
 
+/// Parameters that make the initial time step absurdly small, or `t_end` unreachable with it,
+/// are refused naming the field that sets the step (and the limit), not left to run forever.
+#[test]
+fn unusable_time_steps_name_the_field_that_sets_them() {
+    let cases = [
+        ("soil.young_modulus", "1e35", "soil's P-wave speed"),
+        ("soil.permeability", "1e-30", "drag limit"),
+        ("water.viscosity", "1e30", "viscous limit"),
+        ("water.sound_speed", "1e20", "water's sound speed"),
+    ];
+    for (field, v, limit) in cases {
+        let msg = assert_bad(&set(field, v), field, v, "below 1e-12 s");
+        assert!(msg.contains(limit), "{field}: should name {limit:?}: {msg}");
+    }
+    let msg = assert_bad(
+        &set("run.t_end", "1e12"),
+        "run.t_end",
+        "1e12",
+        "more than 1e12",
+    );
+    assert!(msg.contains("set by soil.young_modulus"), "{msg}");
+    // The base case and a stiff but physical soil (E = 1 GPa, unscaled) are fine.
+    assert_valid(&set("soil.young_modulus", "1e9"));
+}
+
 #[test]
 fn nan_and_inf_in_every_float_field() {
     for path in FLOAT_FIELDS {

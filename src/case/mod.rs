@@ -334,6 +334,80 @@ fn soil_bottom_at(case: &CaseFile, x: f64) -> Option<f64> {
     Some(bottom)
 }
 
+/// Smallest initial time step a case may have [s]: below it the parameters are far outside
+/// any soil or water (1 mm particles of soil with an unscaled E of 1 GPa step at 3e-7 s).
+pub const MIN_DT0: f64 = 1e-12;
+/// Most steps a run to `t_end` may need at dt0: beyond it no run finishes, and the clock's
+/// landing on output times (f64 on the CPU, a double-single pair of ~48 bits on the GPU)
+/// would lose the step in the time's rounding.
+pub const MAX_STEPS: f64 = 1e12;
+
+/// The initial time step (the smallest of the CFL, viscous and drag limits) must be a usable
+/// number and `t_end` reachable with it; an error names the field that sets it.
+fn check_time_step(case: &CaseFile) -> Result<(), CaseError> {
+    let d = crate::physics::Derived::from_case(case);
+    let dt = d.dt_initial;
+    let speed = |c: f64| {
+        if c < 1e5 {
+            format!("{c:.1} m/s")
+        } else {
+            format!("{c:.3e} m/s")
+        }
+    };
+    let (field, value, limit) = if dt == d.dt_viscous {
+        let mu = case.water.as_ref().map_or(0.0, |w| w.viscosity);
+        let limit = "the viscous limit 0.125 h^2 rho / mu".to_string();
+        ("water.viscosity", num(mu), limit)
+    } else if dt == d.dt_drag {
+        let k = case.soil.as_ref().map_or(0.0, |s| s.permeability);
+        let limit = "the drag limit of the Darcy coupling, proportional to k".to_string();
+        ("soil.permeability", num(k), limit)
+    } else if d.c_soil > d.c_water {
+        let e = case.soil.as_ref().map_or(0.0, |s| s.young_modulus);
+        let limit = format!(
+            "the CFL limit of the soil's P-wave speed, {}, from soil.young_modulus x \
+             soil.stiffness_scale, soil.bulk_modulus and soil.density",
+            speed(d.c_soil)
+        );
+        ("soil.young_modulus", num(e), limit)
+    } else {
+        let limit = format!(
+            "the CFL limit of the water's sound speed, {}",
+            speed(d.c_water)
+        );
+        match case.water.as_ref().and_then(|w| w.sound_speed) {
+            Some(c) => ("water.sound_speed", num(c), limit),
+            None => {
+                let f = case.water.as_ref().map_or(0.0, |w| w.speed_factor);
+                ("water.speed_factor", num(f), limit)
+            }
+        }
+    };
+    if !(dt >= MIN_DT0) {
+        return Err(bad(
+            field,
+            value,
+            format!(
+                "gives an initial time step dt0 = {dt:.3e} s ({limit}), below {MIN_DT0:e} s: \
+                 the parameters are far outside soil or water; use physical values, a \
+                 larger resolution.dx or a larger run.cfl"
+            ),
+        ));
+    }
+    let steps = case.run.t_end / dt;
+    if steps > MAX_STEPS {
+        return Err(bad(
+            "run.t_end",
+            num(case.run.t_end),
+            format!(
+                "would need about {steps:.2e} steps at dt0 = {dt:.3e} s (set by {field}: \
+                 {limit}), more than {MAX_STEPS:e}: shorten run.t_end or change {field}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Estimated particle count of a case (fluid lattice + boundary layers), computed from the
 /// geometry without allocating anything, so that a tiny `dx` over a big tank is refused.
 pub fn estimate_particles(case: &CaseFile) -> f64 {
@@ -748,5 +822,5 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
             ),
         ));
     }
-    Ok(())
+    check_time_step(case)
 }
