@@ -383,7 +383,7 @@ fn check_time_step(case: &CaseFile) -> Result<(), CaseError> {
             }
         }
     };
-    if !(dt >= MIN_DT0) {
+    if dt.is_nan() || dt < MIN_DT0 {
         return Err(bad(
             field,
             value,
