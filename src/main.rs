@@ -24,7 +24,8 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
 enum Backend {
-    /// The GPU if an adapter exists, else the CPU (with a notice).
+    /// The GPU if a hardware adapter exists, else the CPU (with a notice): a software
+    /// adapter (lavapipe, llvmpipe) is slower than the CPU path on the same cores.
     Auto,
     /// The WGSL solver on a wgpu adapter.
     Gpu,
@@ -65,6 +66,12 @@ fn make_solver(
 ) -> Result<Box<dyn Solver>, String> {
     if backend == Backend::Cpu {
         return Ok(Box::new(CpuSolver::new(params, state)));
+    }
+    if backend == Backend::Auto {
+        if let Some(a) = seepsph::gpu::context::software_pick(&gpu.options()) {
+            eprintln!("notice: {}", seepsph::gpu::context::software_notice(&a));
+            return Ok(Box::new(CpuSolver::new(params, state)));
+        }
     }
     match GpuSolver::new(gpu.options(), params, state.clone()) {
         Ok(s) => Ok(Box::new(s)),
@@ -941,6 +948,12 @@ fn run_cmd(o: RunOpts, ck: Option<seepsph::output::checkpoint::Checkpoint>) -> E
     };
     let out = o.out.clone().unwrap_or_else(|| sim::default_out(&c));
     let mut backend = o.backend;
+    if backend == Backend::Auto {
+        if let Some(a) = seepsph::gpu::context::software_pick(&o.gpu.options()) {
+            eprintln!("notice: {}", seepsph::gpu::context::software_notice(&a));
+            backend = Backend::Cpu;
+        }
+    }
     if backend != Backend::Cpu {
         // Refuse (or, with auto, leave) a case the adapter cannot hold before its particles
         // are built on the host: a case over the GPU's buffer limits may need gigabytes.

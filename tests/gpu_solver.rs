@@ -696,6 +696,65 @@ fn cli_auto_falls_back_to_cpu() {
     assert_eq!(s["steps"].as_u64(), Some(2), "summary: {s:#}");
 }
 
+/// `--backend auto` takes the CPU path, with one notice, when the adapter it would pick is a
+/// software one (lavapipe/llvmpipe: slower than the CPU path on the same cores), and the GPU
+/// on a hardware adapter; naming the adapter (`--adapter`) runs the shaders on it.
+#[test]
+fn cli_auto_leaves_a_software_adapter_for_the_cpu() {
+    let picked = seepsph::gpu::context::list_adapters(&ContextOptions::default())
+        .unwrap_or_else(|e| panic!("GPU test needs an adapter: {e}"));
+    let (list, Some(i)) = picked else {
+        panic!("GPU test needs an adapter: none found (install mesa-vulkan-drivers)");
+    };
+    let a = list.iter().find(|a| a.index == i).unwrap().clone();
+    let software = a.device_type == "Cpu";
+    assert_eq!(
+        seepsph::gpu::context::software_pick(&ContextOptions::default()).is_some(),
+        software,
+        "software_pick against the listed type of {a}"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "cases/dam_break.toml",
+            "--backend",
+            "auto",
+            "--steps",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = seepsph(&args, &[]);
+        assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        let notices: Vec<String> = err
+            .lines()
+            .filter(|l| l.starts_with("notice:"))
+            .map(String::from)
+            .collect();
+        (summary(out)["backend"].clone(), notices)
+    };
+    let (backend, notices) = run(&tmp.path().join("auto"), &[]);
+    if software {
+        assert_eq!(backend, "cpu", "auto on {a}");
+        assert_eq!(notices.len(), 1, "one notice expected: {notices:?}");
+        assert!(
+            notices[0].contains("software") && notices[0].contains(&a.name),
+            "the notice names neither the software adapter nor why: {}",
+            notices[0]
+        );
+        let index = a.index.to_string();
+        let (backend, notices) = run(&tmp.path().join("named"), &["--adapter", &index]);
+        assert_eq!(backend, "gpu", "auto with --adapter {index} ({a})");
+        assert!(notices.is_empty(), "no notice expected: {notices:?}");
+    } else {
+        assert_eq!(backend, "gpu", "auto on the hardware adapter {a}");
+        assert!(notices.is_empty(), "no notice expected: {notices:?}");
+    }
+}
+
 /// A non-finite velocity stops the GPU clock at once (the dt reduction sees it) and the run
 /// fails naming the particle, instead of stepping on with garbage until the next output.
 #[test]

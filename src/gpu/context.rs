@@ -193,6 +193,28 @@ pub fn list_adapters(
     Ok((list, picked))
 }
 
+/// The adapter `--backend auto` would run on, when it is a software one (device type `Cpu`:
+/// Mesa's lavapipe or llvmpipe) and `opts` names none: such an adapter runs the shaders on
+/// the CPU's own cores, at 0.12-0.16 of the CPU path's speed here (README "Performance"),
+/// so `auto` takes the CPU path instead. `None` for a hardware adapter, a named adapter
+/// (`--adapter`: the user chose it) or no adapter at all.
+pub fn software_pick(opts: &ContextOptions) -> Option<AdapterSummary> {
+    if opts.adapter.is_some() {
+        return None;
+    }
+    let (list, picked) = list_adapters(opts).ok()?;
+    let a = list.into_iter().find(|a| Some(a.index) == picked)?;
+    (a.device_type == "Cpu").then_some(a)
+}
+
+/// The notice `auto` prints when it leaves a software adapter for the CPU path.
+pub fn software_notice(a: &AdapterSummary) -> String {
+    format!(
+        "the only GPU adapter is a software one ({a}), slower than the CPU path on the same \
+         cores: running on the CPU (`--backend gpu` runs the shaders on it anyway)"
+    )
+}
+
 fn type_rank(t: &str) -> u32 {
     match t {
         "DiscreteGpu" => 0,

@@ -29,7 +29,8 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
-    /// The GPU when an adapter exists, else the CPU (with a notice).
+    /// The GPU when a hardware adapter exists, else the CPU (with a notice): a software
+    /// adapter is slower than the CPU path on the same cores.
     Auto,
     Cpu,
     Gpu,
@@ -424,6 +425,24 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
             ));
         }
     }
+    // `auto` on a software adapter takes the CPU path, decided once for all the cases.
+    let resolved;
+    let requested = opts.backend;
+    let software = match opts.backend {
+        Backend::Auto => crate::gpu::context::software_pick(&opts.gpu),
+        _ => None,
+    };
+    let opts = match software {
+        Some(a) => {
+            eprintln!("notice: {}", crate::gpu::context::software_notice(&a));
+            resolved = Options {
+                backend: Backend::Cpu,
+                ..opts.clone()
+            };
+            &resolved
+        }
+        _ => opts,
+    };
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| format!("creating {}: {e}", opts.out.display()))?;
     plot::register_font();
@@ -487,7 +506,7 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
         date: utc_now(),
         quick: opts.quick,
         fine: opts.fine && !opts.quick,
-        backend: opts.backend,
+        backend: requested,
         seepsph_version: env!("CARGO_PKG_VERSION").into(),
         passed,
         failed,
