@@ -1,5 +1,6 @@
 //! `seepsph bench`: particle-steps per second of each backend on the same case and
-//! resolutions, measured in one run, warm-up excluded.
+//! resolutions, measured in one run, warm-up excluded; with `--passes`, the time of each
+//! pass of a step alone (`Solver::pass_times`), to show where a step's time goes.
 
 use crate::case::CaseFile;
 use crate::sim::Solver;
