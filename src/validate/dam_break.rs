@@ -169,6 +169,19 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         vs_z,
         vs_ref,
     ));
+    // The model against the other experiment, released at t = 0 as it is checked.
+    let mm_in: Vec<(f64, f64)> = mm_refs
+        .iter()
+        .copied()
+        .filter(|&(t, _)| t <= T_STAR_MAX)
+        .collect();
+    let (mm_t, mm_z, mm_ref) =
+        worst_point(&curve, &mm_in).ok_or("the model's curve does not cover Martin & Moyce")?;
+    checks.push(reported(
+        format!("diagnostic: the model against Martin & Moyce, at T* = {mm_t:.3} (largest)"),
+        mm_z,
+        mm_ref,
+    ));
     let mut plot = Plot::new(
         &format!("Dam break surge front, L = {l} m, dx = {dx} m"),
         "T* = t √(2g/L)",
