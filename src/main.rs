@@ -652,6 +652,12 @@ fn main() -> ExitCode {
                         let mark = if Some(a.index) == picked { "*" } else { " " };
                         println!("{mark} {a}");
                     }
+                    if seepsph::gpu::context::software_pick(&opts).is_some() {
+                        eprintln!(
+                            "notice: * is a software adapter: `--backend gpu` runs on it, \
+                             `--backend auto` (the default) takes the CPU path, faster here"
+                        );
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {

@@ -713,6 +713,11 @@ fn cli_auto_leaves_a_software_adapter_for_the_cpu() {
         software,
         "software_pick against the listed type of {a}"
     );
+    // `adapters` says so too (on stderr: stdout stays the listing).
+    let o = seepsph(&["adapters"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    let said = String::from_utf8_lossy(&o.stderr).contains("notice: * is a software adapter");
+    assert_eq!(said, software, "adapters on {a}: {}", describe(&o));
     let tmp = tempfile::tempdir().unwrap();
     let run = |out: &Path, extra: &[&str]| {
         let mut args = vec![
