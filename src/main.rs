@@ -67,11 +67,8 @@ fn make_solver(
     if backend == Backend::Cpu {
         return Ok(Box::new(CpuSolver::new(params, state)));
     }
-    if backend == Backend::Auto {
-        if let Some(a) = seepsph::gpu::context::software_pick(&gpu.options()) {
-            eprintln!("notice: {}", seepsph::gpu::context::software_notice(&a));
-            return Ok(Box::new(CpuSolver::new(params, state)));
-        }
+    if backend == Backend::Auto && seepsph::gpu::context::leave_software_adapter(&gpu.options()) {
+        return Ok(Box::new(CpuSolver::new(params, state)));
     }
     match GpuSolver::new(gpu.options(), params, state.clone()) {
         Ok(s) => Ok(Box::new(s)),
@@ -954,11 +951,9 @@ fn run_cmd(o: RunOpts, ck: Option<seepsph::output::checkpoint::Checkpoint>) -> E
     };
     let out = o.out.clone().unwrap_or_else(|| sim::default_out(&c));
     let mut backend = o.backend;
-    if backend == Backend::Auto {
-        if let Some(a) = seepsph::gpu::context::software_pick(&o.gpu.options()) {
-            eprintln!("notice: {}", seepsph::gpu::context::software_notice(&a));
-            backend = Backend::Cpu;
-        }
+    // Decided before the capacity check, so that a software adapter's limits are not read.
+    if backend == Backend::Auto && seepsph::gpu::context::leave_software_adapter(&o.gpu.options()) {
+        backend = Backend::Cpu;
     }
     if backend != Backend::Cpu {
         // Refuse (or, with auto, leave) a case the adapter cannot hold before its particles

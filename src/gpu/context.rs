@@ -207,12 +207,17 @@ pub fn software_pick(opts: &ContextOptions) -> Option<AdapterSummary> {
     (a.device_type == "Cpu").then_some(a)
 }
 
-/// The notice `auto` prints when it leaves a software adapter for the CPU path.
-pub fn software_notice(a: &AdapterSummary) -> String {
-    format!(
-        "the only GPU adapter is a software one ({a}), slower than the CPU path on the same \
-         cores: running on the CPU (`--backend gpu` runs the shaders on it anyway)"
-    )
+/// For `--backend auto`: whether to take the CPU path because the adapter it would pick is
+/// a software one (`software_pick`); if so, says why in one `notice:` line on stderr.
+pub fn leave_software_adapter(opts: &ContextOptions) -> bool {
+    let Some(a) = software_pick(opts) else {
+        return false;
+    };
+    eprintln!(
+        "notice: the only GPU adapter is a software one ({a}), slower than the CPU path on \
+         the same cores: running on the CPU (`--backend gpu` runs the shaders on it anyway)"
+    );
+    true
 }
 
 fn type_rank(t: &str) -> u32 {

@@ -426,22 +426,18 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
         }
     }
     // `auto` on a software adapter takes the CPU path, decided once for all the cases.
-    let resolved;
     let requested = opts.backend;
-    let software = match opts.backend {
-        Backend::Auto => crate::gpu::context::software_pick(&opts.gpu),
-        _ => None,
-    };
-    let opts = match software {
-        Some(a) => {
-            eprintln!("notice: {}", crate::gpu::context::software_notice(&a));
-            resolved = Options {
-                backend: Backend::Cpu,
-                ..opts.clone()
-            };
-            &resolved
-        }
-        _ => opts,
+    let resolved;
+    let opts = if opts.backend == Backend::Auto
+        && crate::gpu::context::leave_software_adapter(&opts.gpu)
+    {
+        resolved = Options {
+            backend: Backend::Cpu,
+            ..opts.clone()
+        };
+        &resolved
+    } else {
+        opts
     };
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| format!("creating {}: {e}", opts.out.display()))?;
