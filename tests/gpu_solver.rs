@@ -660,38 +660,40 @@ fn cli_unknown_adapter_lists_adapters() {
     );
 }
 
+/// `seepsph run cases/dam_break.toml --backend auto --steps 2 --out OUT EXTRA...` with `env`:
+/// it must succeed; returns its `notice:` lines and its summary.json.
+fn run_auto(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> (Vec<String>, serde_json::Value) {
+    let mut args = vec![
+        "run",
+        "cases/dam_break.toml",
+        "--backend",
+        "auto",
+        "--steps",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = seepsph(&args, env);
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    let notices = String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .filter(|l| l.starts_with("notice:"))
+        .map(String::from)
+        .collect();
+    (notices, summary(out))
+}
+
 #[test]
 fn cli_auto_falls_back_to_cpu() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("run");
-    let o = seepsph(
-        &[
-            "run",
-            "cases/dam_break.toml",
-            "--backend",
-            "auto",
-            "--steps",
-            "2",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &[("WGPU_BACKEND", "metal")],
-    );
-    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
-    let err = String::from_utf8_lossy(&o.stderr);
-    let notices: Vec<&str> = err.lines().filter(|l| l.starts_with("notice:")).collect();
-    assert_eq!(
-        notices.len(),
-        1,
-        "one notice line expected: {}",
-        describe(&o)
-    );
+    let (notices, s) = run_auto(&tmp.path().join("run"), &[], &[("WGPU_BACKEND", "metal")]);
+    assert_eq!(notices.len(), 1, "one notice line expected: {notices:?}");
     assert!(
         notices[0].contains("CPU"),
         "the notice does not say it runs on the CPU: {}",
         notices[0]
     );
-    let s = summary(&out);
     assert_eq!(s["backend"], "cpu", "summary: {s:#}");
     assert_eq!(s["steps"].as_u64(), Some(2), "summary: {s:#}");
 }
@@ -720,26 +722,8 @@ fn cli_auto_leaves_a_software_adapter_for_the_cpu() {
     assert_eq!(said, software, "adapters on {a}: {}", describe(&o));
     let tmp = tempfile::tempdir().unwrap();
     let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "run",
-            "cases/dam_break.toml",
-            "--backend",
-            "auto",
-            "--steps",
-            "2",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let o = seepsph(&args, &[]);
-        assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
-        let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        let notices: Vec<String> = err
-            .lines()
-            .filter(|l| l.starts_with("notice:"))
-            .map(String::from)
-            .collect();
-        (summary(out)["backend"].clone(), notices)
+        let (notices, s) = run_auto(out, extra, &[]);
+        (s["backend"].clone(), notices)
     };
     let (backend, notices) = run(&tmp.path().join("auto"), &[]);
     if software {

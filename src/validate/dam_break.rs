@@ -84,6 +84,14 @@ pub fn worst_point(curve: &[(f64, f64)], refs: &[(f64, f64)]) -> Option<(f64, f6
         .max_by(|a, b| (a.1 / a.2 - 1.0).abs().total_cmp(&(b.1 / b.2 - 1.0).abs()))
 }
 
+/// The points of `data` (T*, Z/L) with 0 < T* <= t_max.
+fn within(data: &[(f64, f64)], t_max: f64) -> Vec<(f64, f64)> {
+    data.iter()
+        .copied()
+        .filter(|&(t, _)| t > 0.0 && t <= t_max)
+        .collect()
+}
+
 pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     let quick = ctx.quick();
     let reference = read_xy(&ctx.reference(REFERENCE))?;
@@ -99,11 +107,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     let l = w.regions[0].x[1] - w.regions[0].x[0];
     let ts = (2.0 * case.gravity / l).sqrt();
     let dx = case.resolution.dx;
-    let refs: Vec<(f64, f64)> = reference
-        .iter()
-        .copied()
-        .filter(|&(t, _)| t > 0.0 && t <= T_STAR_MAX)
-        .collect();
+    let refs = within(&reference, T_STAR_MAX);
     // Sample every 0.1 T* for the curve, plus the reference times.
     let mut times: Vec<f64> = (1..=25).map(|k| 0.1 * k as f64 / ts).collect();
     times.extend(refs.iter().map(|r| r.0 / ts));
@@ -132,11 +136,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         ));
     }
     let (delay, left) = best_delay(&curve, &refs);
-    let mm_refs: Vec<(f64, f64)> = mm
-        .iter()
-        .copied()
-        .filter(|&(t, _)| t > 0.0 && t <= T_STAR_MAX + 0.1)
-        .collect();
+    let mm_refs = within(&mm, T_STAR_MAX + 0.1);
     let (mm_delay, mm_left) = best_delay(&curve, &mm_refs);
     checks.push(Check::new(
         "diagnostic: release delay that best fits K&O (T*)",
@@ -156,32 +156,17 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         mps_z,
         mps_ref,
     ));
-    // The model against that computation, at its times up to T* = 2.5 (code against code).
-    let mps_refs: Vec<(f64, f64)> = mps
-        .iter()
-        .copied()
-        .filter(|&(t, _)| t > 0.0 && t <= T_STAR_MAX)
-        .collect();
-    let (vs_t, vs_z, vs_ref) =
-        worst_point(&curve, &mps_refs).ok_or("the model's curve does not cover the MPS times")?;
-    checks.push(reported(
-        format!("diagnostic: the model against K&O's MPS, at T* = {vs_t:.3} (largest)"),
-        vs_z,
-        vs_ref,
-    ));
-    // The model against the other experiment, released at t = 0 as it is checked.
-    let mm_in: Vec<(f64, f64)> = mm_refs
-        .iter()
-        .copied()
-        .filter(|&(t, _)| t <= T_STAR_MAX)
-        .collect();
-    let (mm_t, mm_z, mm_ref) =
-        worst_point(&curve, &mm_in).ok_or("the model's curve does not cover Martin & Moyce")?;
-    checks.push(reported(
-        format!("diagnostic: the model against Martin & Moyce, at T* = {mm_t:.3} (largest)"),
-        mm_z,
-        mm_ref,
-    ));
+    // The model, released at t = 0 as it is checked, against that computation (code against
+    // code) and against the other experiment, at their times up to T* = 2.5.
+    for (data, what) in [(&mps, "K&O's MPS"), (&mm, "Martin & Moyce")] {
+        let (t, z, zr) = worst_point(&curve, &within(data, T_STAR_MAX))
+            .ok_or(format!("the model's curve does not cover {what}'s times"))?;
+        checks.push(reported(
+            format!("diagnostic: the model against {what}, at T* = {t:.3} (largest)"),
+            z,
+            zr,
+        ));
+    }
     let mut plot = Plot::new(
         &format!("Dam break surge front, L = {l} m, dx = {dx} m"),
         "T* = t √(2g/L)",
