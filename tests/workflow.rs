@@ -123,6 +123,49 @@ fn check_and_run_print_the_answer() {
     assert!(s["piping"]["max_uplift_m"].is_number());
 }
 
+/// `failure.stop_after` ends the run that long after the onset, says so, and records it; a
+/// bad value is refused by name.
+#[test]
+fn a_run_stops_after_the_onset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("o");
+    let run = |stop: &str, d: &std::path::Path| {
+        seepsph(&[
+            "run",
+            "cases/kodaka2001.toml",
+            "--dx",
+            "0.02",
+            "--t-end",
+            "3",
+            "--frame-every",
+            "0",
+            "--backend",
+            "cpu",
+            // Well past Terzaghi's head from the start: the prism heaves at once.
+            "--set",
+            "sheet_pile_problem.upstream_level=0.48",
+            "--set",
+            &format!("failure.stop_after={stop}"),
+            "--out",
+            d.to_str().unwrap(),
+        ])
+    };
+    let o = run("0.1", &d);
+    assert_code(&o, 0, "run");
+    let out = text(&o.stdout);
+    assert!(out.contains("failure.stop_after past the onset"), "{out}");
+    let s = summary(&d);
+    let onset = s["failure"]["time_s"].as_f64().unwrap();
+    let t_end = s["t_end"].as_f64().unwrap();
+    assert_eq!(s["failure"]["stopped_after_onset"], true);
+    assert!(t_end >= onset + 0.1 - 1e-9 && t_end < 1.0, "onset {onset}, end {t_end}");
+    let bad = tmp.path().join("bad");
+    let o = run("-1", &bad);
+    assert_code(&o, 2, "stop_after -1");
+    assert!(text(&o.stderr).contains("failure.stop_after"));
+    assert!(!bad.exists());
+}
+
 #[test]
 fn progress_lines_without_a_terminal() {
     let tmp = tempfile::tempdir().unwrap();

@@ -275,6 +275,10 @@ pub struct Failure {
     /// How long [s] the speed must be exceeded.
     #[serde(default = "default_failure_sustain")]
     pub sustain: f64,
+    /// End the run this many simulated seconds after the onset (the failure developing);
+    /// absent: run to `run.t_end`. Saves a study the time after its answer.
+    #[serde(default)]
+    pub stop_after: Option<f64>,
 }
 
 /// Erosion law (docs/model.md "Erosion", `physics::erosion_step`): a free soil grain (carrying less

@@ -204,6 +204,15 @@ pub(super) fn validate_inflow_outflow(case: &CaseFile) -> Result<(), CaseError> 
         if !(f.sustain.is_finite() && f.sustain >= 0.0) {
             return Err(bad("failure.sustain", num(f.sustain), "must be >= 0 s"));
         }
+        if let Some(s) = f.stop_after {
+            if !(s.is_finite() && s >= 0.0) {
+                return Err(bad(
+                    "failure.stop_after",
+                    num(s),
+                    "must be >= 0 s (simulated time after the onset)",
+                ));
+            }
+        }
     }
     if let Some(e) = &case.erosion {
         if case.soil.is_none() || case.water.is_none() {

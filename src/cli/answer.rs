@@ -16,6 +16,12 @@ pub fn answer(s: &Summary) -> Vec<String> {
                     "heave onset at {head} (t = {t:.3} s, {} test)",
                     f.fired.as_deref().unwrap_or("onset")
                 ));
+                if f.stopped_after_onset {
+                    lines.push(format!(
+                        "the run ended at t = {:.3} s, failure.stop_after past the onset",
+                        s.t_end
+                    ));
+                }
             }
             (None, _) => lines.push(format!(
                 "no heave onset by t = {:.3} s ({})",

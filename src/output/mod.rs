@@ -326,6 +326,9 @@ pub struct FailureSummary {
     pub uplift_m: Option<f64>,
     /// Which test fired ("uplift" or "speed"), or null.
     pub fired: Option<String>,
+    /// True when the run ended `failure.stop_after` seconds after the onset, before
+    /// `run.t_end`.
+    pub stopped_after_onset: bool,
     /// The criterion in words, with its numbers.
     pub criterion: String,
 }

@@ -52,6 +52,14 @@ impl FailureDetector {
         fired.is_some()
     }
 
+    /// Whether a run at time `t` has gone `stop_after` seconds past the onset.
+    pub fn stop_due(&self, t: f64) -> bool {
+        match (&self.onset, self.crit.stop_after) {
+            (Some((t_on, _, _)), Some(after)) => t >= t_on + after - 1e-9,
+            _ => false,
+        }
+    }
+
     pub fn criterion(&self) -> String {
         let mut s = format!(
             "mean uplift of the D/2 x D prism behind the pile >= {} dx ({:.4} m)",
@@ -86,6 +94,7 @@ impl FailureDetector {
                     head_difference_m: head.is_finite().then_some(head),
                     uplift_m: Some(row.uplift),
                     fired: Some(fired.to_string()),
+                    stopped_after_onset: false,
                     criterion,
                 }
             }
@@ -95,6 +104,7 @@ impl FailureDetector {
                 head_difference_m: None,
                 uplift_m: None,
                 fired: None,
+                stopped_after_onset: false,
                 criterion,
             },
         }

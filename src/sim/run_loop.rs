@@ -19,6 +19,8 @@ use std::time::Instant;
 pub(super) struct Ended {
     pub error: Option<StepError>,
     pub interrupted: bool,
+    /// The run ended `failure.stop_after` past the onset.
+    pub stopped_after_onset: bool,
     /// The last checkpoint the loop wrote.
     pub checkpoint: Option<PathBuf>,
     /// The last state that passed the checks (with checkpoints on).
@@ -117,6 +119,8 @@ pub(super) fn run_loop(solver: &mut dyn Solver, opts: &mut RunOptions) -> std::i
             }
         }
     }
+    // Set by a row that ends `failure.stop_after` past the onset.
+    let stop_due = std::cell::Cell::new(false);
     // A series row of the solver's current state, with the inflow/outflow masses; it also
     // feeds the failure detector.
     let mut make_row = |solver: &mut dyn Solver, t: f64, dt: f64, n: u64| -> SeriesRow {
@@ -133,6 +137,7 @@ pub(super) fn run_loop(solver: &mut dyn Solver, opts: &mut RunOptions) -> std::i
                     row.head_difference
                 );
             }
+            stop_due.set(d.stop_due(t));
         }
         row
     };
@@ -175,6 +180,7 @@ pub(super) fn run_loop(solver: &mut dyn Solver, opts: &mut RunOptions) -> std::i
     let mut checkpoint: Option<PathBuf> = None;
     let mut good: Option<Good> = None;
     let mut interrupted = false;
+    let mut stopped_after_onset = false;
     let bar = if progress {
         let b = indicatif::ProgressBar::new(if limits.max_steps > 0 {
             limits.max_steps
@@ -281,6 +287,11 @@ pub(super) fn run_loop(solver: &mut dyn Solver, opts: &mut RunOptions) -> std::i
             let cursor = (&mut k_frame, &mut next_frame);
             draw_frame(frames, solver, &probes, t, (eps, every), cursor)?;
         }
+        if last_row_step == n && stop_due.get() {
+            log::info!("run ends at t = {t:.3} s, failure.stop_after past the onset");
+            stopped_after_onset = true;
+            break;
+        }
         if let Some(log) = lines.as_mut() {
             if let Some(l) = log.line(t, n, fraction(t, n)) {
                 eprintln!("{l}");
@@ -326,6 +337,7 @@ pub(super) fn run_loop(solver: &mut dyn Solver, opts: &mut RunOptions) -> std::i
     Ok(Ended {
         error,
         interrupted,
+        stopped_after_onset,
         checkpoint,
         good,
         end_cursor,

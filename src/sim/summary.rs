@@ -57,7 +57,11 @@ pub(super) fn summary(
             Some(e) => e.to_string(),
         },
         flow: flow_summary(case, solver.flow(), opts.params),
-        failure: ended.detector.as_ref().map(|d| d.summary(&ended.history)),
+        failure: ended.detector.as_ref().map(|d| {
+            let mut f = d.summary(&ended.history);
+            f.stopped_after_onset = ended.stopped_after_onset;
+            f
+        }),
         erosion: erosion_summary(case, &opts.derived, opts.params, &ended.history),
         piping: piping_summary(&ended.probes, &ended.history),
         sheet_pile: sheet_pile_summary(pile, ended),
