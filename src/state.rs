@@ -57,12 +57,11 @@ impl State {
         apply(&mut self.pos0, order);
     }
 
-    /// A copy in creation (id) order, for comparisons and output.
+    /// A copy in creation (id) order, for comparisons and output (the ids need not be
+    /// contiguous: a VTU read back lacks the idle slots).
     pub fn by_id(&self) -> State {
-        let mut order = vec![0u32; self.len()];
-        for (k, &id) in self.id.iter().enumerate() {
-            order[id as usize] = k as u32;
-        }
+        let mut order: Vec<u32> = (0..self.len() as u32).collect();
+        order.sort_unstable_by_key(|&k| self.id[k as usize]);
         let mut s = self.clone();
         s.permute(&order);
         s

@@ -263,6 +263,7 @@ fn failure_detector_fires_on_uplift() {
         uplift: 0.5,
         speed: 0.0,
         sustain: 0.1,
+        stop_after: None,
     };
     let mut d = FailureDetector::new(crit, 0.01);
     let heads: Vec<(f64, f64)> = (0..10)
@@ -287,6 +288,7 @@ fn failure_detector_needs_the_speed_sustained() {
         uplift: 10.0,
         speed: 0.01,
         sustain: 0.1,
+        stop_after: None,
     };
     let mut d = FailureDetector::new(crit, 0.01);
     // A 0.05 s burst does not count; from t = 0.5 the speed stays up and onset is dated to

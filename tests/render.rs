@@ -13,6 +13,7 @@ use image::RgbaImage;
 use seepsph::case::{self, CaseFile};
 use seepsph::cpu::CpuSolver;
 use seepsph::gpu::ContextOptions;
+use seepsph::output::fields::{fields, FieldConsts};
 use seepsph::output::vtk::{read_pvd, read_vtu, write_vtu, VtuMeta, POINT_ARRAYS};
 use seepsph::physics::{KIND_PILE, KIND_SOIL, KIND_WALL, KIND_WATER};
 use seepsph::render::fields::{self, ColorBy};
@@ -247,10 +248,15 @@ fn python_meshio(vtu: &Path) -> serde_json::Value {
 import json, sys
 import meshio
 m = meshio.read(sys.argv[1])
+# NaN (a field not defined at a particle's kind) as null: JSON has no NaN.
+def nan_null(x):
+    if isinstance(x, list):
+        return [nan_null(y) for y in x]
+    return None if isinstance(x, float) and x != x else x
 print(json.dumps({
     "n": int(len(m.points)),
     "points": m.points.tolist(),
-    "arrays": {k: v.tolist() for k, v in m.point_data.items()},
+    "arrays": {k: nan_null(v.tolist()) for k, v in m.point_data.items()},
     "cells": [[c.type, int(len(c.data))] for c in m.cells],
 }))
 "#;
@@ -302,10 +308,24 @@ fn vtu_read_back_by_meshio_and_by_our_reader() {
         time: 0.125,
         dx: 0.02,
         head_difference: 0.2,
+        consts: FieldConsts {
+            h: 0.03,
+            water_density: 1000.0,
+            gravity: 9.81,
+            porosity: 0.35,
+        },
     };
     write_vtu(&path, &st, &meta).unwrap();
-    let s = st.by_id();
+    // The file holds the particles in id order, the idle spare slots left out.
+    let mut s = st.by_id();
+    assert!(s.idle() > 0, "the test state has inflow spares");
+    let live: Vec<u32> = (0..s.len() as u32)
+        .filter(|&i| s.kind[i as usize] != seepsph::physics::KIND_IDLE)
+        .collect();
+    s.permute(&live);
     let n = s.len();
+    let d = fields(&s, meta.dx, &meta.consts);
+    let v3 = |v: Vec2| vec![v.x as f64, v.y as f64, 0.0];
     // Our reader (for `seepsph render`): exact.
     let (back, m) = read_vtu(&path).unwrap();
     assert_eq!(back, s);
@@ -332,8 +352,8 @@ fn vtu_read_back_by_meshio_and_by_our_reader() {
         for i in 0..n {
             // A scalar, or a row of `comps` values (meshio keeps 1-component arrays as n x 1).
             let got: Vec<f64> = match a[i].as_array() {
-                Some(row) => row.iter().map(|x| x.as_f64().unwrap()).collect(),
-                None => vec![a[i].as_f64().unwrap()],
+                Some(row) => row.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect(),
+                None => vec![a[i].as_f64().unwrap_or(f64::NAN)],
             };
             assert_eq!(got.len(), *comps, "{name}[{i}]");
             let want: Vec<f64> = match *name {
@@ -347,12 +367,30 @@ fn vtu_read_back_by_meshio_and_by_our_reader() {
                 "stress_zz" => vec![s.stress[i][3] as f64],
                 "kind" => vec![s.kind[i] as f64],
                 "id" => vec![s.id[i] as f64],
+                "porosity" => vec![d.porosity[i] as f64],
+                "displacement" => v3(d.displacement[i]),
+                "pore_pressure" => vec![d.pore_pressure[i] as f64],
+                "effective_stress" => d.effective_stress[i].iter().map(|&x| x as f64).collect(),
+                "mean_effective_stress" => vec![d.mean_effective_stress[i] as f64],
+                "hydraulic_head" => vec![d.hydraulic_head[i] as f64],
+                "hydraulic_gradient" => v3(d.hydraulic_gradient[i]),
+                "shear_strain" => vec![d.shear_strain[i] as f64],
                 _ => unreachable!(),
             };
-            // As f32: the file holds f32 (serde_json may round the last digit of an f64).
-            let got: Vec<f32> = got.iter().map(|&x| x as f32).collect();
-            let want: Vec<f32> = want.iter().map(|&x| x as f32).collect();
-            assert_eq!(got, want, "{name}[{i}]");
+            // As f32 bits: the file holds f32 (serde_json may round the last digit of an
+            // f64), and NaN (a field not defined at this kind) must read back as NaN.
+            let bits = |v: &[f64]| -> Vec<u32> {
+                v.iter()
+                    .map(|&x| {
+                        if x.is_nan() {
+                            u32::MAX
+                        } else {
+                            (x as f32).to_bits()
+                        }
+                    })
+                    .collect()
+            };
+            assert_eq!(bits(&got), bits(&want), "{name}[{i}]");
         }
     }
     let cells = v["cells"].as_array().unwrap();

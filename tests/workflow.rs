@@ -158,7 +158,10 @@ fn a_run_stops_after_the_onset() {
     let onset = s["failure"]["time_s"].as_f64().unwrap();
     let t_end = s["t_end"].as_f64().unwrap();
     assert_eq!(s["failure"]["stopped_after_onset"], true);
-    assert!(t_end >= onset + 0.1 - 1e-9 && t_end < 1.0, "onset {onset}, end {t_end}");
+    assert!(
+        t_end >= onset + 0.1 - 1e-9 && t_end < 1.0,
+        "onset {onset}, end {t_end}"
+    );
     let bad = tmp.path().join("bad");
     let o = run("-1", &bad);
     assert_code(&o, 2, "stop_after -1");

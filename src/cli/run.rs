@@ -181,14 +181,13 @@ fn run_cmd(o: RunArgs, ck: Option<Checkpoint>) -> ExitCode {
         gpu: o.gpu.options(),
     };
     let want_frames = c.run.frame_every > 0.0 || o.vtk;
+    let consts = seepsph::output::fields::FieldConsts::for_case(&c, setup.derived.h);
     let mut frames = match (&ck, want_frames) {
         (_, false) => None,
-        (None, true) => Some(seepsph::render::output::FrameOutput::new(
-            &out,
-            &c.name,
-            c.resolution.dx,
-            frame_opts,
-        )),
+        (None, true) => Some(
+            seepsph::render::output::FrameOutput::new(&out, &c.name, c.resolution.dx, frame_opts)
+                .with_consts(consts),
+        ),
         (Some(ck), true) => {
             let cursor = serde_json::from_str(&ck.frames).unwrap_or_default();
             match seepsph::render::output::FrameOutput::resumed(
@@ -197,7 +196,9 @@ fn run_cmd(o: RunArgs, ck: Option<Checkpoint>) -> ExitCode {
                 c.resolution.dx,
                 frame_opts,
                 cursor,
-            ) {
+            )
+            .map(|f| f.with_consts(consts))
+            {
                 Ok(f) => Some(f),
                 Err(e) => {
                     eprintln!("error: resuming the frames in {}: {e}", out.display());

@@ -2,6 +2,7 @@
 //! reader could take as whole are written atomically (temporary file + rename).
 
 pub mod checkpoint;
+pub mod fields;
 pub mod identity;
 pub mod vtk;
 

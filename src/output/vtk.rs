@@ -5,6 +5,7 @@
 //! this subset directly. `read_vtu` reads back exactly what `write_vtu` writes (for
 //! `seepsph render`); the tests check the files with an independent reader (meshio).
 
+use crate::output::fields::{fields, FieldConsts};
 use crate::output::write_atomic;
 use crate::state::State;
 use glam::Vec2;
@@ -20,6 +21,21 @@ pub struct VtuMeta {
     pub dx: f64,
     /// Head difference, m; NaN when the case has no level probes.
     pub head_difference: f64,
+    /// The constants of the derived fields (h, water density, gravity, porosity).
+    pub consts: FieldConsts,
+}
+
+impl VtuMeta {
+    /// The metadata of a state at `time` without the derived fields' constants (their
+    /// fields are then NaN).
+    pub fn bare(time: f64, dx: f64, head_difference: f64) -> VtuMeta {
+        VtuMeta {
+            time,
+            dx,
+            head_difference,
+            consts: FieldConsts::unknown(),
+        }
+    }
 }
 
 enum Data<'a> {
@@ -70,12 +86,29 @@ pub const POINT_ARRAYS: &[(&str, usize)] = &[
     ("kind", 1),
     ("id", 1),
     ("initial_position", 3),
+    ("porosity", 1),
+    ("displacement", 3),
+    ("pore_pressure", 1),
+    ("effective_stress", 6),
+    ("mean_effective_stress", 1),
+    ("hydraulic_head", 1),
+    ("hydraulic_gradient", 3),
+    ("shear_strain", 1),
 ];
 
-/// Write `st` (in creation order) to `path`.
+/// Write `st` (in creation order, idle spare slots left out) to `path`, with the derived
+/// fields of `output::fields`.
 pub fn write_vtu(path: &Path, st: &State, meta: &VtuMeta) -> std::io::Result<()> {
-    let st = st.by_id();
+    let mut st = st.by_id();
+    let live: Vec<u32> = (0..st.len() as u32)
+        .filter(|&i| st.kind[i as usize] != crate::physics::KIND_IDLE)
+        .collect();
+    if live.len() < st.len() {
+        st.permute(&live);
+    }
     let n = st.len();
+    let f = fields(&st, meta.dx, &meta.consts);
+    let flat = |v: &[[f32; 6]]| v.iter().flatten().copied().collect::<Vec<f32>>();
     let comp = |k: usize| Data::F32(st.stress.iter().map(|s| s[k]).collect(), 1);
     let point: Vec<(&str, Data)> = vec![
         ("velocity", Data::F32(vec3(&st.vel), 3)),
@@ -88,6 +121,20 @@ pub fn write_vtu(path: &Path, st: &State, meta: &VtuMeta) -> std::io::Result<()>
         ("kind", Data::I32(&st.kind)),
         ("id", Data::I32(&st.id)),
         ("initial_position", Data::F32(vec3(&st.pos0), 3)),
+        ("porosity", Data::F32(f.porosity, 1)),
+        ("displacement", Data::F32(vec3(&f.displacement), 3)),
+        ("pore_pressure", Data::F32(f.pore_pressure, 1)),
+        ("effective_stress", Data::F32(flat(&f.effective_stress), 6)),
+        (
+            "mean_effective_stress",
+            Data::F32(f.mean_effective_stress, 1),
+        ),
+        ("hydraulic_head", Data::F32(f.hydraulic_head, 1)),
+        (
+            "hydraulic_gradient",
+            Data::F32(vec3(&f.hydraulic_gradient), 3),
+        ),
+        ("shear_strain", Data::F32(f.shear_strain, 1)),
     ];
     let points = Data::F32(vec3(&st.pos), 3);
     let cells = [
@@ -139,10 +186,15 @@ pub fn write_vtu(path: &Path, st: &State, meta: &VtuMeta) -> std::io::Result<()>
     xml.push_str("  <UnstructuredGrid>\n    <FieldData>\n");
     // A value that is not finite (head_difference without level probes) is left out: VTK's
     // XML reader does not parse "nan" in an ascii array and then reads no data at all.
+    let c = &meta.consts;
     for (name, v) in [
         ("TimeValue", meta.time),
         ("dx", meta.dx),
         ("head_difference", meta.head_difference),
+        ("h", c.h),
+        ("water_density", c.water_density),
+        ("gravity", c.gravity),
+        ("porosity", c.porosity),
     ] {
         if !v.is_finite() {
             continue;
@@ -205,11 +257,7 @@ pub fn read_vtu(path: &Path) -> std::io::Result<(State, VtuMeta)> {
         .and_then(|i| attr(&head[i..], "NumberOfPoints"))
         .and_then(|s| s.parse().ok())
         .ok_or_else(|| bad("no NumberOfPoints"))?;
-    let mut meta = VtuMeta {
-        time: f64::NAN,
-        dx: f64::NAN,
-        head_difference: f64::NAN,
-    };
+    let mut meta = VtuMeta::bare(f64::NAN, f64::NAN, f64::NAN);
     let mut f32s: std::collections::HashMap<String, Vec<f32>> = Default::default();
     let mut i32s: std::collections::HashMap<String, Vec<i32>> = Default::default();
     for piece in head.split("<DataArray").skip(1) {
@@ -226,6 +274,10 @@ pub fn read_vtu(path: &Path) -> std::io::Result<(State, VtuMeta)> {
                 "TimeValue" => meta.time = v,
                 "dx" => meta.dx = v,
                 "head_difference" => meta.head_difference = v,
+                "h" => meta.consts.h = v,
+                "water_density" => meta.consts.water_density = v,
+                "gravity" => meta.consts.gravity = v,
+                "porosity" => meta.consts.porosity = v,
                 _ => {}
             }
             continue;

@@ -44,6 +44,8 @@ pub struct FrameOutput {
     dir: PathBuf,
     case: String,
     dx: f64,
+    /// The derived VTU fields' constants (`with_consts`; NaN fields without).
+    consts: crate::output::fields::FieldConsts,
     pub opts: FrameOptions,
     renderer: Option<Renderer>,
     view: Option<Rect>,
@@ -63,6 +65,12 @@ impl FrameOutput {
     pub fn new(dir: &Path, case: &str, dx: f64, opts: FrameOptions) -> FrameOutput {
         let renderer = Self::make_renderer(&opts);
         FrameOutput::with_renderer(dir, case, dx, opts, renderer)
+    }
+
+    /// The constants of the VTU's derived fields (pore pressure, head, porosity).
+    pub fn with_consts(mut self, consts: crate::output::fields::FieldConsts) -> FrameOutput {
+        self.consts = consts;
+        self
     }
 
     fn make_renderer(opts: &FrameOptions) -> Option<Renderer> {
@@ -101,6 +109,7 @@ impl FrameOutput {
             dir: dir.to_path_buf(),
             case: case.to_string(),
             dx,
+            consts: crate::output::fields::FieldConsts::unknown(),
             opts,
             renderer,
             view: None,
@@ -127,6 +136,7 @@ impl FrameOutput {
             dir: dir.to_path_buf(),
             case: case.to_string(),
             dx,
+            consts: crate::output::fields::FieldConsts::unknown(),
             opts,
             renderer: None,
             view: cursor.view.map(|[x0, y0, x1, y1]| Rect { x0, y0, x1, y1 }),
@@ -225,6 +235,7 @@ impl FrameOutput {
                 time: t,
                 dx: self.dx,
                 head_difference: head.unwrap_or(f64::NAN),
+                consts: self.consts,
             },
         )?;
         self.pvd.push((t, format!("particles/{name}")));

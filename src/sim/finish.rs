@@ -44,6 +44,7 @@ pub(super) fn finish(
                         time: g.snap.time,
                         dx: case.resolution.dx,
                         head_difference: f64::NAN,
+                        consts: crate::output::fields::FieldConsts::for_case(case, opts.derived.h),
                     };
                     crate::output::vtk::write_vtu(
                         &out.join("last_good.vtu"),
