@@ -118,7 +118,8 @@ fn phase_colours_at_known_pixels_and_empty_background() {
     assert!(close(a, b, 0), "{a:?} vs {b:?}");
     // Empty regions: exactly the background.
     let bg = rgb(fields::BACKGROUND);
-    for (x0, x1, y0, y1) in [(0.06, 0.17, 0.05, 0.45), (0.45, 0.85, 0.33, 0.48)] {
+    // (The scale bar's box takes the plot's top right corner, above y = 0.42 here.)
+    for (x0, x1, y0, y1) in [(0.06, 0.17, 0.05, 0.45), (0.45, 0.85, 0.33, 0.41)] {
         let (c0, r1) = l.pixel_of(VIEW, x0, y0);
         let (c1, r0) = l.pixel_of(VIEW, x1, y1);
         for row in r0..=r1 {
@@ -134,6 +135,43 @@ fn phase_colours_at_known_pixels_and_empty_background() {
         .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 80)
         .count();
     assert!(dark > 50, "title text: {dark} dark pixels");
+    // The scale bar: a dark bar in the top right corner's white box.
+    let (c0, r0) = (l.width * 3 / 4, l.title_h);
+    let dark = (r0..r0 + l.plot_h / 6)
+        .flat_map(|y| (c0..l.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 80)
+        .count();
+    assert!(dark > 100, "scale bar: {dark} dark pixels");
+    // The legend under the plot shows every phase colour as a swatch.
+    let strip: Vec<[u8; 3]> = (l.title_h + l.plot_h..l.height())
+        .flat_map(|y| (0..l.width).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let p = img.get_pixel(x, y).0;
+            [p[0], p[1], p[2]]
+        })
+        .collect();
+    for (c, label) in seepsph::render::annotate::legend_entries() {
+        let n = strip.iter().filter(|&&p| p == c).count();
+        assert!(n >= 9, "legend swatch of {label} ({c:?}): {n} pixels");
+    }
+}
+
+#[test]
+fn scale_bar_lengths_are_round() {
+    use seepsph::render::annotate::{scale_label, scale_length};
+    for (width, want, label) in [
+        (0.98, 0.1, "10 cm"),
+        (1.2, 0.2, "20 cm"),
+        (3.0, 0.5, "50 cm"),
+        (6.0, 1.0, "1 m"),
+        (0.04, 0.005, "5 mm"),
+        (0.3, 0.05, "5 cm"),
+    ] {
+        let l = scale_length(width);
+        assert!((l - want).abs() < 1e-12, "{width}: {l}");
+        assert!(l <= width / 5.0 + 1e-12);
+        assert_eq!(scale_label(l), label);
+    }
 }
 
 #[test]
@@ -492,7 +530,10 @@ fn run_writes_frames_vtk_and_gif_and_keeps_the_series() {
         assert!((t - want).abs() < 1e-9, "{times:?}");
     }
     let (st, meta) = read_vtu(&pvd[2].1).unwrap();
-    assert_eq!(st.len(), r.summary.particles.total);
+    // Every particle but the idle slots (inflow spares, removed water).
+    let p = &r.summary.particles;
+    assert_eq!(st.idle(), 0);
+    assert!((p.total - p.idle..=p.total).contains(&st.len()), "{} of {p:?}", st.len());
     assert!((meta.time - 0.04).abs() < 1e-9 && meta.head_difference.is_finite());
     // The animation holds every frame.
     use image::AnimationDecoder;
@@ -612,6 +653,16 @@ fn cli_run_with_vtk_then_render() {
         assert_eq!(img.width(), 240);
     }
     assert!(dir.path().join("re.gif").is_file());
+    // Without --gif the animation is named after the case: nothing heaved in 0.02 s.
+    let o = std::process::Command::new(exe)
+        .arg("render")
+        .arg(&out)
+        .args(["--frame-width", "200", "--frames"])
+        .arg(dir.path().join("re2"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("kodaka2001.gif").is_file());
     // Bad input is exit code 2.
     for bad in [
         &["--color-range", "3,1"][..],

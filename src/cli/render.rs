@@ -33,9 +33,11 @@ pub fn render(a: &RenderArgs) -> ExitCode {
         }
     };
     // The case name from summary.json, else the folder name.
-    let case = std::fs::read_to_string(dir.join("summary.json"))
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    let case = summary
+        .as_ref()
         .and_then(|v| v.get("case").and_then(|c| c.as_str()).map(String::from))
         .unwrap_or_else(|| {
             dir.file_name()
@@ -109,7 +111,18 @@ pub fn render(a: &RenderArgs) -> ExitCode {
         }
         written.push(out);
     }
-    let gif = gif.unwrap_or_else(|| dir.join("failure.gif"));
+    // The animation of a run that ended well without a heave onset is named after its
+    // case; one that failed, heaved, or has no summary.json is `failure.gif`.
+    let nothing_failed = summary.as_ref().is_some_and(|s| {
+        s["status"] == "ok" && (s["failure"].is_null() || s["failure"]["detected"] == false)
+    });
+    let gif = gif.unwrap_or_else(|| {
+        let name = match nothing_failed && !case.is_empty() {
+            true => format!("{case}.gif"),
+            false => "failure.gif".into(),
+        };
+        dir.join(name)
+    });
     if let Err(e) = seepsph::render::write_gif(
         &written,
         &gif,

@@ -1,9 +1,10 @@
 //! Headless frames of a run: the particles drawn as discs by a wgpu render pipeline into an
 //! offscreen texture (any adapter, Mesa's lavapipe/llvmpipe included), read back and
-//! composed on the CPU with a title strip (case, time, head difference) and, in the field
-//! modes, a colour bar; written as PNG, gathered into an animated GIF at the end of a run.
+//! composed on the CPU with a title strip (case, time, head difference), a scale bar and, in
+//! the field modes, a colour bar (in phase mode the legend); written as PNG, gathered into an animated GIF at the end of a run.
 //! The CPU solver uses the same renderer (it opens its own wgpu device).
 
+pub mod annotate;
 pub mod fields;
 pub mod figures;
 pub mod gpu;
@@ -98,8 +99,9 @@ impl Layout {
             width,
             title_h: (width / 28).max(24),
             plot_h: ((width as f64 * aspect).round() as u32).max(1),
+            // The colour bar, or in phase mode the legend (`annotate::legend`).
             bar_h: if by == ColorBy::Phase {
-                0
+                (width / 32).max(24)
             } else {
                 (width / 18).max(36)
             },
@@ -249,7 +251,12 @@ impl Renderer {
             layout.plot_h,
             BACKGROUND,
         );
-        compose(&layout, &plot, style, info)
+        let mut img = compose(&layout, &plot, style, info);
+        annotate::scale_bar(&mut img, &layout, view);
+        if style.color_by == ColorBy::Phase {
+            annotate::legend(&mut img, &layout);
+        }
+        img
     }
 }
 
@@ -287,8 +294,8 @@ pub fn compose(layout: &Layout, plot: &[u8], style: &Style, info: &FrameInfo) ->
         &right,
         [90, 90, 90],
     );
-    // Colour bar.
-    if layout.bar_h > 0 {
+    // Colour bar (phase mode: the legend, drawn by `annotate`).
+    if layout.bar_h > 0 && style.color_by != ColorBy::Phase {
         let y0 = layout.title_h + layout.plot_h;
         let bh = layout.bar_h;
         let px = bh as f32 * 0.38;
