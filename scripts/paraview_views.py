@@ -16,7 +16,6 @@ import sys
 import xml.etree.ElementTree as ET
 
 from paraview.simple import (
-    AssignViewToLayout,
     ColorBy,
     CreateLayout,
     CreateView,
@@ -30,12 +29,24 @@ from paraview.simple import (
 
 # (array, component or None, title, fixed range or None)
 VIEWS = [
-    ("kind", None, "phase: 0 water, 1 soil, 2 wall, 3 pile, 4 held soil, 6 sediment", (0, 6)),
+    ("kind", None, "phase", None),
     ("pore_pressure", None, "pore pressure [Pa]", None),
     ("hydraulic_head", None, "hydraulic head [m]", None),
     ("hydraulic_gradient", "Y", "upward hydraulic gradient i_y [-]", "critical"),
     ("mean_effective_stress", None, "mean effective stress p' [Pa]", None),
     ("shear_strain", None, "shear strain [-]", (0, 0.2)),
+]
+
+
+# The kinds a VTU holds (idle slots are not written) and the frames' phase colours.
+KINDS = [(0, "water"), (1, "soil"), (2, "wall"), (3, "pile"), (4, "held soil"), (6, "sediment")]
+KIND_COLOURS = [
+    (0.149, 0.408, 0.839),
+    (0.894, 0.722, 0.416),
+    (0.502, 0.502, 0.502),
+    (0.176, 0.176, 0.204),
+    (0.627, 0.502, 0.306),
+    (0.769, 0.282, 0.118),
 ]
 
 
@@ -83,12 +94,21 @@ def main():
             i_c = 1.0
     reader = PVDReader(FileName=pvd)
     layout = CreateLayout("seepsph")
+    # A 3 x 2 grid: split the layout's cell 0 into rows 1 and 2, each row into thirds.
+    layout.SplitVertical(0, 0.5)
+    cells = []
+    for row in (1, 2):
+        layout.SplitHorizontal(row, 1.0 / 3.0)
+        right = 2 * row + 2
+        layout.SplitHorizontal(right, 0.5)
+        cells += [2 * row + 1, 2 * right + 1, 2 * right + 2]
     for k, (array, comp, title, rng) in enumerate(VIEWS):
         view = CreateView("RenderView")
         view.ViewTime = t
         view.InteractionMode = "2D"
+        view.CameraParallelProjection = 1
         view.OrientationAxesVisibility = 0
-        AssignViewToLayout(view=view, layout=layout, hint=0)
+        layout.AssignView(cells[k], view)
         disp = Show(reader, view)
         disp.SetRepresentationType("Point Gaussian")
         disp.GaussianRadius = 0.5 * dx
@@ -98,9 +118,16 @@ def main():
         else:
             ColorBy(disp, ("POINTS", array))
         lut = GetColorTransferFunction(array)
+        if array == "kind":
+            # The phases as categories, with their names in the legend.
+            lut.InterpretValuesAsCategories = 1
+            lut.Annotations = sum(([str(k), n] for k, n in KINDS), [])
+            lut.IndexedColors = [x for c in KIND_COLOURS for x in c]
         if rng == "critical":
             rng = (0.0, i_c)
-        if rng:
+        if array == "kind":
+            pass
+        elif rng:
             lut.RescaleTransferFunction(rng[0], rng[1])
             lut.AutomaticRescaleRangeMode = "Never"
         else:
@@ -109,6 +136,8 @@ def main():
         bar = GetScalarBar(lut, view)
         bar.Title = title
         bar.ComponentTitle = ""
+        bar.Orientation = "Horizontal"
+        bar.WindowLocation = "Lower Center"
         disp.SetScalarBarVisibility(view, True)
         view.ResetCamera()
         Render(view)

@@ -182,3 +182,60 @@ fn every_vtu_and_pvd_opens_in_vtk_and_meshio() {
         pvds.len()
     );
 }
+
+/// scripts/paraview_views.py opens a flagship run and saves its six views, when a ParaView
+/// is named by SEEPSPH_PVPYTHON (e.g. "xvfb-run -a pvpython": Debian's python3-paraview and
+/// xvfb; not installed by scripts/test.sh, ParaView is 440 MB). Without it the test says so
+/// and checks nothing.
+#[test]
+fn paraview_script_saves_the_views() {
+    let Ok(pv) = std::env::var("SEEPSPH_PVPYTHON") else {
+        eprintln!("skipped: SEEPSPH_PVPYTHON not set (docs/testing.md)");
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("k");
+    let o = bin()
+        .args([
+            "run",
+            "cases/kodaka2001.toml",
+            "--dx",
+            "0.02",
+            "--t-end",
+            "0.1",
+        ])
+        .args([
+            "--frame-every",
+            "0.05",
+            "--vtk",
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_code(&o, 0, "run --vtk");
+    let png = tmp.path().join("views.png");
+    let words: Vec<&str> = pv.split_whitespace().collect();
+    // Xvfb under xvfb-run sometimes refuses the first connection (measured: 1 start in 3):
+    // up to three tries.
+    let mut last = String::new();
+    for _ in 0..3 {
+        let o = std::process::Command::new(words[0])
+            .args(&words[1..])
+            .arg(root().join("scripts/paraview_views.py"))
+            .arg(&out)
+            .arg("--screenshot")
+            .arg(&png)
+            .output()
+            .unwrap();
+        last = text(&o.stdout);
+        if o.status.success() {
+            break;
+        }
+    }
+    assert!(last.contains("6 views"), "{last}");
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (1800, 900));
+}

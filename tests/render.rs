@@ -533,7 +533,11 @@ fn run_writes_frames_vtk_and_gif_and_keeps_the_series() {
     // Every particle but the idle slots (inflow spares, removed water).
     let p = &r.summary.particles;
     assert_eq!(st.idle(), 0);
-    assert!((p.total - p.idle..=p.total).contains(&st.len()), "{} of {p:?}", st.len());
+    assert!(
+        (p.total - p.idle..=p.total).contains(&st.len()),
+        "{} of {p:?}",
+        st.len()
+    );
     assert!((meta.time - 0.04).abs() < 1e-9 && meta.head_difference.is_finite());
     // The animation holds every frame.
     use image::AnimationDecoder;

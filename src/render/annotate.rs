@@ -48,7 +48,14 @@ pub fn legend(img: &mut RgbaImage, layout: &Layout) {
     let base = y0 as f32 + bh * 0.5 + text::ascent(px) * 0.4;
     for (c, label) in entries {
         fill(img, x as u32, sy, sw, sw, [60, 60, 60]);
-        fill(img, x as u32 + 1, sy + 1, sw.saturating_sub(2), sw.saturating_sub(2), c);
+        fill(
+            img,
+            x as u32 + 1,
+            sy + 1,
+            sw.saturating_sub(2),
+            sw.saturating_sub(2),
+            c,
+        );
         x += px * 1.4;
         text::draw_text(img, x, base, px, label, TEXT);
         x += text::text_width(label, px) + px * 1.2;
@@ -110,7 +117,14 @@ pub fn scale_bar(img: &mut RgbaImage, layout: &Layout, view: Rect) {
     fill(img, x0, y_bar, len, thick, TEXT);
     let tick = (px * 0.5) as u32;
     fill(img, x0, y_bar + thick - tick, thick, tick, TEXT);
-    fill(img, x0 + len - thick, y_bar + thick - tick, thick, tick, TEXT);
+    fill(
+        img,
+        x0 + len - thick,
+        y_bar + thick - tick,
+        thick,
+        tick,
+        TEXT,
+    );
     let tx = bx as f32 + (box_w as f32 - lw) * 0.5;
     text::draw_text(img, tx, y_bar as f32 - px * 0.35, px, &label, TEXT);
 }
