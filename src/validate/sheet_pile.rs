@@ -64,14 +64,26 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     };
     let t_on = f.time_s.unwrap_or(f64::NAN);
     let criterion = f.criterion.clone();
-    let checks = vec![Check::new(
-        "onset Δh / Terzaghi Δh_c",
-        onset,
-        dh_c,
-        ErrorKind::Ratio,
-        None,
-        "m",
-    )];
+    // The ratio is reported (its band waits for the pile as simulated, docs/validation.md);
+    // an onset that was not detected, or has no head, fails: 1 = measured, NaN = not.
+    let checks = vec![
+        Check::new(
+            "heave onset detected, with its head difference",
+            if onset.is_finite() { 1.0 } else { f64::NAN },
+            1.0,
+            ErrorKind::Absolute,
+            Some(0.0),
+            "",
+        ),
+        Check::new(
+            "onset Δh / Terzaghi Δh_c",
+            onset,
+            dh_c,
+            ErrorKind::Ratio,
+            None,
+            "m",
+        ),
+    ];
     // Plot: the head along the prism base and the pile line (the seepage solution), with the
     // series' head difference against time and the onset.
     let field = seep.solve(1e-10);
