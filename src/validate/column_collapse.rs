@@ -1,6 +1,7 @@
 //! Dry granular column collapse (`cases/column_collapse.toml`, the aluminium-bar column of
 //! Bui, Fukagawa, Sako & Ohno 2008, 0.2 m × 0.1 m, φ = 19.8°, c = 0): final run-out and final
-//! height at the wall against the experiment, within 10 %.
+//! height at the wall against the experiment, within 10 %, and the deposit's mean surface
+//! slope within 3° of the experiment's.
 //!
 //! The reference is the experiment's final free surface, digitised (`reference/
 //! column_collapse_bui_2008.csv`, which names its source). Its run-out and height at the
@@ -24,6 +25,8 @@ pub const FAILURE_LINE: &str = "column_collapse_bui_2008_failure.csv";
 /// diameter (1 mm).
 pub const STILL: f64 = 0.001;
 pub const TOLERANCE: f64 = 0.10;
+/// The mean surface slope (0.1 to 0.9 of the run-out) within this of the experiment's [deg].
+pub const SLOPE_TOLERANCE_DEG: f64 = 3.0;
 /// The deposit ends where it is thinner than this (m): a layer a few bars thick (the bars are
 /// 1 and 1.5 mm); in particle terms, at least 2 particles per dx-wide column at dx = 4 mm and
 /// 3 at dx = 2 mm. The experiment's digitised surface runs on, thinning, to 1.5 mm at
@@ -93,8 +96,8 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             "mean deposit surface slope (deg), 0.1-0.9 of the run-out",
             slope,
             ref_slope,
-            ErrorKind::Ratio,
-            None,
+            ErrorKind::Absolute,
+            Some(SLOPE_TOLERANCE_DEG),
             "°",
         ),
         Check::new(
