@@ -359,7 +359,14 @@ mod tests {
             .collect();
         let (s, _) = best_delay(&curve, &later, DELAY_MAX);
         assert!((s - DELAY_MAX).abs() < 1e-9, "{s}");
-        let c = Check::new("s", s, 0.0, ErrorKind::Absolute, Some(DELAY_MAX - 0.0025), "");
+        let c = Check::new(
+            "s",
+            s,
+            0.0,
+            ErrorKind::Absolute,
+            Some(DELAY_MAX - 0.0025),
+            "",
+        );
         assert_eq!(c.pass, Some(false));
     }
 }
