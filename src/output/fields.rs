@@ -130,7 +130,10 @@ impl WaterGrid {
         WaterGrid { cell, cells }
     }
 
-    /// The water neighbours j of particle i within 2h, with their Wendland weight.
+    /// The water neighbours j of particle i within 2h, with their Wendland weight: the shape
+    /// of `physics::kernel::wendland_w` (eq. 5) without its factor alpha_d, which cancels in
+    /// the Shepard average and the least-squares fit (and needs the solver's `Params`, which
+    /// an output file does not have).
     fn near<'a>(
         &'a self,
         st: &'a State,

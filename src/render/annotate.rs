@@ -33,10 +33,11 @@ pub fn legend(img: &mut RgbaImage, layout: &Layout) {
     let entries = legend_entries();
     let w = layout.width as f32;
     let mut px = bh * 0.36;
+    // Per entry: the swatch and its gap (1.4 px), the label, the gap to the next (1.2 px).
     let row_width = |px: f32| -> f32 {
         entries
             .iter()
-            .map(|(_, l)| px * 1.0 + px * 0.4 + text::text_width(l, px) + px * 1.2)
+            .map(|(_, l)| px * 2.6 + text::text_width(l, px))
             .sum::<f32>()
     };
     while px > 6.0 && row_width(px) > w * 0.98 {

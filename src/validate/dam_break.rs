@@ -27,6 +27,8 @@ pub const T_STAR_MAX: f64 = 2.5;
 pub const MM_T_STAR_MAX: f64 = 2.6;
 /// The largest release delay fitted (T*); a fit at it fails.
 pub const DELAY_MAX: f64 = 0.3;
+/// The range of the delay that best fits Koshizuka & Oka (a reported diagnostic) [T*].
+pub const KO_DELAY_MAX: f64 = 0.5;
 /// The convergence check: Z/L at this T* from dx to dx/2 within `CONVERGENCE`.
 pub const CONVERGENCE_T_STAR: f64 = 2.0;
 pub const CONVERGENCE: f64 = 0.03;
@@ -196,7 +198,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             zr,
         ));
     }
-    let (ko_delay, ko_left) = best_delay(&curve, &ko_refs, 0.5);
+    let (ko_delay, ko_left) = best_delay(&curve, &ko_refs, KO_DELAY_MAX);
     checks.push(Check::new(
         "diagnostic: release delay that best fits K&O (T*)",
         ko_delay,
