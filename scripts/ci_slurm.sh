@@ -59,10 +59,11 @@ for _ in $(seq 1 30); do
 done
 sinfo -h -o %t | grep -qE '^(idle|mix|alloc)' || skip "the node is not up: $(sinfo 2>&1 | tail -2)"
 echo "slurm: one-node cluster up: $(sinfo -h -o '%P %D %t %C')"
-# The sweep: two embedments of the flagship at dx = 2 cm, 0.3 s each, through the job array.
+# The sweep: two embedments of the flagship at dx = 2 cm (its pile 4 cm, two particle columns),
+# 0.3 s each, through the job array.
 rm -rf "$out"
 "$bin" sweep cases/kodaka2001.toml --vary sheet_pile_problem.embedment=0.05,0.07 --dx 0.02 \
-  --t-end 0.3 --frame-every 0 --backend cpu --out "$out" --slurm --sbatch=--cpus-per-task=1
+  --set sheet_pile_problem.pile_thickness=0.04 --t-end 0.3 --frame-every 0 --backend cpu --out "$out" --slurm --sbatch=--cpus-per-task=1
 sbatch --wait "$out/sweep.sbatch"
 "$bin" collect "$out"
 cat "$out/sweep.csv"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The shipped embedment study (docs/study.md): the flagship's pile and soil at dx = 1 cm with the
-# embedment D = 3, 5, 7.5 and 10 cm, the onset head of each against Terzaghi's head for the same
+# embedment D = 3, 5, 7 and 10 cm (whole rows at dx = 1 cm: the tip sits on a lattice row), the onset head of each against Terzaghi's head for the same
 # geometry. Usage: scripts/study_embedment.sh [SWEEP_DIR] (default target/study_embedment);
 # running it again skips finished runs and resumes interrupted ones. It copies sweep.csv and
 # design_chart.png to docs/study/.
@@ -16,7 +16,7 @@ SEEPSPH=${SEEPSPH:-target/release/seepsph}
 [ -x "$SEEPSPH" ] || cargo build --release
 start=$(date +%s)
 "$SEEPSPH" sweep cases/kodaka2001.toml \
-  --vary sheet_pile_problem.embedment=0.03,0.05,0.075,0.10 \
+  --vary sheet_pile_problem.embedment=0.03,0.05,0.07,0.10 \
   --set sheet_pile_problem.upstream_level=0.25 \
   --set sheet_pile_problem.rise_rate=0.04 \
   --set sheet_pile_problem.max_level=0.63 \

@@ -198,30 +198,42 @@ pub fn deep_layer_head(x: f64, depth: f64, d: f64) -> f64 {
     beta.clamp(-1.0, 1.0).acos() / std::f64::consts::PI
 }
 
-/// Terzaghi's critical head difference of a case: (Δh_c, h̄/Δh, the solution).
+/// Terzaghi's critical head difference of a case's pile as simulated
+/// (`geometry::simulated_pile`): (Δh_c, h̄/Δh, the solution).
 pub fn terzaghi(case: &CaseFile, cell: f64) -> Result<(f64, f64, Seepage), String> {
-    terzaghi_field(case, cell).map(|(dh_c, ratio, s, _)| (dh_c, ratio, s))
+    terzaghi_field(case, cell, true).map(|(dh_c, ratio, s, _)| (dh_c, ratio, s))
 }
 
-/// `terzaghi` with the head field it solved.
-fn terzaghi_field(case: &CaseFile, cell: f64) -> Result<(f64, f64, Seepage, HeadField), String> {
+/// `terzaghi` with the head field it solved, for the pile as simulated or as stated.
+fn terzaghi_field(
+    case: &CaseFile,
+    cell: f64,
+    simulated: bool,
+) -> Result<(f64, f64, Seepage, HeadField), String> {
     let pile = case.sheet_pile.as_ref().ok_or("case has no sheet pile")?;
     let depth = case
         .soil_surface_at(pile.x)
         .ok_or("no soil at the sheet pile")?;
+    // As simulated: the lattice's soil surface (its top row's edge), too.
+    let (x, t, d, depth) = if simulated {
+        let sp = crate::case::geometry::simulated_pile(case).ok_or("no soil at the sheet pile")?;
+        (sp.x, sp.thickness, sp.embedment, sp.surface)
+    } else {
+        (pile.x, pile.thickness, pile.embedment, depth)
+    };
     let s = Seepage {
         width: case.tank.width,
         depth,
-        pile_x: pile.x,
-        pile_t: pile.thickness,
-        pile_d: pile.embedment,
+        pile_x: x,
+        pile_t: t,
+        pile_d: d,
         cell,
     };
     let f = s.solve(1e-10);
     let ratio = s.prism_base_mean(&f);
-    let d = Derived::from_case(case);
+    let dr = Derived::from_case(case);
     let gw = case.water.as_ref().map(|w| w.density).unwrap_or(1000.0) * case.gravity;
-    let dh_c = d.submerged_unit_weight * pile.embedment / (gw * ratio);
+    let dh_c = dr.submerged_unit_weight * d / (gw * ratio);
     Ok((dh_c, ratio, s, f))
 }
 
@@ -229,7 +241,8 @@ fn terzaghi_field(case: &CaseFile, cell: f64) -> Result<(f64, f64, Seepage, Head
 /// (`validate::sheet_pile` tests it against a grid twice as fine).
 pub const CELL: f64 = 0.0025;
 
-/// The classical answers for a sheet-pile case (summary.json `sheet_pile`).
+/// The classical answers for a sheet-pile case (summary.json `sheet_pile`), for the pile as
+/// simulated (`geometry::simulated_pile`: whole particle columns, the tip on a lattice row).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PileAnswer {
     /// Terzaghi's critical head difference (FS = 1 of the D/2 x D prism) [m].
@@ -246,6 +259,14 @@ pub struct PileAnswer {
     /// The pile's embedment below the soil surface and thickness, as the case states them [m].
     pub embedment_m: f64,
     pub thickness_m: f64,
+    /// The pile as simulated: embedment, thickness (the open gap in the soil), centre [m] and
+    /// particle columns.
+    pub simulated_embedment_m: f64,
+    pub simulated_thickness_m: f64,
+    pub simulated_x_m: f64,
+    pub simulated_columns: usize,
+    /// Terzaghi's head for the pile as the case states it [m], for comparison.
+    pub terzaghi_head_stated_m: f64,
 }
 
 /// `PileAnswer` of a case with a sheet pile, soil and water; `None` for other cases.
@@ -253,9 +274,14 @@ pub fn pile_answer(case: &CaseFile) -> Option<Result<PileAnswer, String>> {
     let pile = case.sheet_pile.as_ref()?;
     case.soil.as_ref()?;
     case.water.as_ref()?;
-    Some(terzaghi_field(case, CELL).map(|(dh_c, ratio, s, f)| {
-        let a = 0.1 * pile.embedment;
-        let x = pile.x + 0.5 * pile.thickness + 0.5 * s.cell;
+    let sp = crate::case::geometry::simulated_pile(case)?;
+    let stated = match terzaghi_field(case, CELL, false) {
+        Ok(t) => t.0,
+        Err(e) => return Some(Err(e)),
+    };
+    Some(terzaghi_field(case, CELL, true).map(|(dh_c, ratio, s, f)| {
+        let a = 0.1 * sp.embedment;
+        let x = sp.x + 0.5 * sp.thickness + 0.5 * s.cell;
         // Head over Δh at depth a below the surface; the surface downstream is at 0.
         let i_exit = f.at(x, s.depth - a) / a;
         let i_c = Derived::from_case(case).critical_gradient;
@@ -267,6 +293,57 @@ pub fn pile_answer(case: &CaseFile) -> Option<Result<PileAnswer, String>> {
             critical_gradient: i_c,
             embedment_m: pile.embedment,
             thickness_m: pile.thickness,
+            simulated_embedment_m: sp.embedment,
+            simulated_thickness_m: sp.thickness,
+            simulated_x_m: sp.x,
+            simulated_columns: sp.columns,
+            terzaghi_head_stated_m: stated,
         }
     }))
+}
+
+/// The pore water of a `[sheet_pile_problem]` case starts in the steady seepage of its initial
+/// head difference: in the soil, p = γw (downstream level - y) + γw Δh h(x, y), h the head
+/// over Δh of the seepage solution for the pile as simulated (cell dx), which meets the free
+/// water's hydrostatic pressure on both sides of the pile, instead of each side's own
+/// hydrostatic pressure meeting in a jump of γw Δh between the two columns under the tip.
+/// Sets the water densities (eq. 16 inverted) and the pressures; other cases are left as
+/// built.
+pub fn initial_pore_water(
+    case: &CaseFile,
+    st: &mut crate::state::State,
+    p: &crate::physics::Params,
+) {
+    let Some(prob) = case.sheet_pile_problem.as_ref() else {
+        return;
+    };
+    let dh = prob.upstream_level - prob.downstream_level;
+    let Some(sp) = crate::case::geometry::simulated_pile(case) else {
+        return;
+    };
+    if dh <= 0.0 {
+        return;
+    }
+    let s = Seepage {
+        width: case.tank.width,
+        depth: sp.surface,
+        pile_x: sp.x,
+        pile_t: sp.thickness,
+        pile_d: sp.embedment,
+        cell: case.resolution.dx,
+    };
+    let f = s.solve(1e-10);
+    let gw = p.rho0_w as f64 * case.gravity;
+    for i in 0..st.len() {
+        let (x, y) = (st.pos[i].x as f64, st.pos[i].y as f64);
+        if st.kind[i] != crate::physics::KIND_WATER || y >= sp.surface {
+            continue;
+        }
+        let h = f.at(x, y);
+        if h.is_finite() {
+            let pr = gw * (prob.downstream_level - y) + gw * dh * h;
+            st.rho[i] = crate::physics::tait_density(pr, p) as f32;
+        }
+    }
+    crate::solver::eos_all(st, p);
 }

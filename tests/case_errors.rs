@@ -91,7 +91,7 @@ regions = [ { x = [0.0, 0.8], y = [0.0, 0.2] } ]
 
 [sheet_pile]
 x = 0.4
-thickness = 0.01
+thickness = 0.02
 top = 0.45
 embedment = 0.1
 
@@ -951,7 +951,7 @@ fn sheet_pile_outside_the_tank() {
             &set("sheet_pile.x", src),
             "sheet_pile.x",
             shown,
-            "the pile (thickness 0.01) must lie inside the tank, 0 < x -/+ thickness/2 < 0.8",
+            "the pile (thickness 0.02) must lie inside the tank, 0 < x -/+ thickness/2 < 0.8",
         );
     }
     assert_bad(
@@ -1039,13 +1039,16 @@ fn sheet_pile_top_below_the_soil_surface_or_above_the_tank() {
 }
 
 #[test]
-fn sheet_pile_thinner_than_half_dx() {
-    assert_bad(
-        &set("sheet_pile.thickness", "0.004"),
-        "sheet_pile.thickness",
-        "0.004",
-        "must be at least dx/2 = 0.005 m",
-    );
+fn sheet_pile_of_fewer_than_two_columns() {
+    for (t, cols) in [("0.004", 0), ("0.01", 1), ("0.0149", 1)] {
+        assert_bad(
+            &set("sheet_pile.thickness", t),
+            "sheet_pile.thickness",
+            t,
+            &format!("is {cols} particle column(s) at dx = 0.01 m (round(thickness/dx)); a pile needs at least 2"),
+        );
+    }
+    assert_valid(&set("sheet_pile.thickness", "0.016"));
 }
 
 // =============================================================================================

@@ -547,8 +547,15 @@ fn saturated_ground_has_no_dry_seams() {
             dry_seams(&sim::setup(&c).state, dx).is_empty(),
             "kodaka2001 at dx = {dx}"
         );
-        // The water regions as they were: only the free water on either side of the pile.
-        c.water.as_mut().unwrap().regions.truncate(2);
+        // The water regions as they were: only the free water on either side of the pile,
+        // each stopping at its face.
+        {
+            let pile = c.sheet_pile.as_ref().unwrap();
+            let (x0, x1) = (pile.x - 0.5 * pile.thickness, pile.x + 0.5 * pile.thickness);
+            let w = c.water.as_mut().unwrap();
+            w.regions[0].x[1] = x0;
+            w.regions[1].x[0] = x1;
+        }
         let seams = dry_seams(&sim::setup(&c).state, dx);
         let pile = c.sheet_pile.as_ref().unwrap();
         let tip = c.soil.as_ref().unwrap().regions[0].y[1] - pile.embedment;
@@ -606,24 +613,26 @@ fn piping_probes_count_the_soil_carried_under_the_pile() {
         .find(|&i| (st.pos[i].x as f64) > down + 0.1)
         .unwrap();
     st.pos[behind].x += 0.05;
-    // At dx = 1 cm lattice columns lie on both faces, under the pile: the one on the
-    // upstream face counts as upstream when it comes out behind the pile; the one on the
-    // downstream face never does.
-    let on_face = |x: f64| {
+    // At dx = 1 cm two columns of sites lie under the 2 cm pile, between its faces: soil from
+    // them that comes out behind the pile did not start upstream and does not count; soil
+    // from the last column upstream of the face does.
+    let started_at = |x: f64| {
         soil.iter()
             .copied()
             .find(|&i| ((st.pos0[i].x as f64) - x).abs() < 1e-6)
             .unwrap()
     };
-    let (face_up, face_down) = (on_face(up), on_face(down));
-    st.pos[face_up].x = (down + 0.001) as f32;
-    st.pos[face_down].x += 0.03;
+    let (last_up, under) = (started_at(up - 0.005), started_at(up + 0.005));
+    st.pos[last_up].x = (down + 0.001) as f32;
+    st.pos[under].x = (down + 0.03) as f32;
     // The upstream prism settles: every particle in it drops by 4 mm.
     let mut n_prism = 0;
     for &i in &soil {
         let o = st.pos0[i];
         let (ox, oy) = (o.x as f64, o.y as f64);
-        if ox > ux0 && ox < ux1 && oy > uy0 && oy < uy1 {
+        // As the probe counts: a site centre on an edge (within dx/1000) is out.
+        let e = 1e-5;
+        if ox > ux0 + e && ox < ux1 - e && oy > uy0 + e && oy < uy1 - e {
             st.pos[i].y -= 0.004;
             n_prism += 1;
         }

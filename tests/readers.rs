@@ -201,6 +201,9 @@ fn paraview_script_saves_the_views() {
             "cases/kodaka2001.toml",
             "--dx",
             "0.02",
+            // a pile of two columns at this dx
+            "--set",
+            "sheet_pile_problem.pile_thickness=0.04",
             "--t-end",
             "0.1",
         ])

@@ -439,6 +439,8 @@ fn vtu_read_back_by_meshio_and_by_our_reader() {
 
 fn small_case(frame_every: f64) -> CaseFile {
     let mut c = kodaka(0.02);
+    // A pile of two particle columns at this dx.
+    c.sheet_pile.as_mut().unwrap().thickness = 0.04;
     c.run.t_end = 0.04;
     c.run.output_interval = 0.01;
     c.run.frame_every = frame_every;
@@ -618,7 +620,9 @@ fn cli_run_with_vtk_then_render() {
     let o = std::process::Command::new(exe)
         .args(["run"])
         .arg(&case)
+        // At dx = 2 cm a pile needs 4 cm to be two particle columns.
         .args(["--dx", "0.02", "--t-end", "0.02", "--backend", "cpu"])
+        .args(["--set", "sheet_pile_problem.pile_thickness=0.04"])
         .args([
             "--frame-every",
             "0.01",

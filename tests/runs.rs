@@ -55,7 +55,9 @@ fn hydrostatic_column_stays_at_rest() {
 
 #[test]
 fn thin_pile_holds_two_levels_without_circulation() {
-    // 0.25 m of water on one side of a 1 cm pile, 0.10 m on the other, over 5 cm of sand.
+    // 0.25 m of water on one side of a 2 cm pile (two columns, the fewest a pile may have;
+    // one column, 1 cm here, drove 5 cm/s drawn as two dx/2 sub-columns, and let water
+    // through drawn as one), 0.10 m on the other, over 5 cm of sand.
     // In kodaka2001 a boundary particle with one pressure for both sides drove ~3 cm/s of
     // circulation on the deep side; with walls that mirror the particle they meet the water
     // stays still away from the (slow, ~1 mm/s) seepage through the sand.
@@ -67,7 +69,7 @@ height = 0.3
 [resolution]
 dx = 0.01
 [water]
-regions = [ { x = [0.0, 0.145], y = [0.0, 0.25] }, { x = [0.155, 0.3], y = [0.0, 0.10] } ]
+regions = [ { x = [0.0, 0.14], y = [0.0, 0.25] }, { x = [0.16, 0.3], y = [0.0, 0.10] } ]
 [soil]
 density = 1540.0
 young_modulus = 1.5e6
@@ -78,7 +80,7 @@ permeability = 5e-4
 regions = [ { x = [0.0, 0.3], y = [0.0, 0.05] } ]
 [sheet_pile]
 x = 0.15
-thickness = 0.01
+thickness = 0.02
 top = 0.28
 embedment = 0.03
 [run]

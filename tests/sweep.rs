@@ -163,6 +163,9 @@ fn collect_writes_the_table_and_the_design_chart() {
         "sheet_pile_problem.embedment=0.05,0.07",
         "--dx",
         "0.02",
+        // a pile of two columns at this dx
+        "--set",
+        "sheet_pile_problem.pile_thickness=0.04",
         "--t-end",
         "0.2",
         "--frame-every",

@@ -86,7 +86,7 @@ fn check_and_run_print_the_answer() {
     assert_code(&o, 0, "check");
     let out = text(&o.stdout);
     for needle in [
-        "Terzaghi's D/2 x D prism heaves (FS = 1) at dh_c = 0.14",
+        "Terzaghi's D/2 x D prism heaves (FS = 1) at dh_c = 0.16",
         "exit gradient",
     ] {
         assert!(out.contains(needle), "lacks {needle:?}: {out}");
@@ -98,6 +98,9 @@ fn check_and_run_print_the_answer() {
         "cases/kodaka2001.toml",
         "--dx",
         "0.02",
+        // a pile of two columns at this dx
+        "--set",
+        "sheet_pile_problem.pile_thickness=0.04",
         "--t-end",
         "0.5",
         "--frame-every",
@@ -111,7 +114,10 @@ fn check_and_run_print_the_answer() {
     let out = text(&o.stdout);
     for needle in [
         "no heave onset by t = 0.500 s",
-        "Terzaghi's dh_c = 0.14",
+        // At dx = 2 cm the 15 cm layer is 7 rows (14 cm) and the tip 4 cm below its top:
+        // Terzaghi's head for the pile as simulated (4 cm thick).
+        "Terzaghi's dh_c = 0.15",
+        "(D = 0.04 m as simulated)",
         "largest prism uplift",
     ] {
         assert!(out.contains(needle), "lacks {needle:?}: {out}");
@@ -135,6 +141,8 @@ fn a_run_stops_after_the_onset() {
             "cases/kodaka2001.toml",
             "--dx",
             "0.02",
+            "--set",
+            "sheet_pile_problem.pile_thickness=0.04",
             "--t-end",
             "3",
             "--frame-every",
@@ -220,12 +228,14 @@ fn new_sheet_pile_case_with_a_7_cm_embedment() {
     assert_code(&o, 0, "new");
     let c = seepsph::case::load_validated(&case).unwrap();
     let p = c.sheet_pile.as_ref().unwrap();
-    assert_eq!((p.embedment, p.x, p.thickness), (0.07, 0.45, 0.01));
-    let under = c.water.as_ref().unwrap().regions[2];
-    assert!(
-        (under.y[1] - 0.08).abs() < 1e-12,
-        "pore water under the tip: {under:?}"
-    );
+    assert_eq!((p.embedment, p.x, p.thickness), (0.07, 0.45, 0.02));
+    // The water on each side, split at the pile's centre, so the ground under the tip is
+    // saturated: no dry seam.
+    let w = &c.water.as_ref().unwrap().regions;
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(w[0].x[1] == 0.45 && w[1].x[0] == 0.45, "{w:?}");
+    let st = seepsph::sim::setup(&c).state;
+    assert!(seepsph::case::geometry::dry_seams(&st, c.resolution.dx).is_empty());
     let o = seepsph(&["check", cs]);
     assert_code(&o, 0, "check");
     assert!(!text(&o.stderr).contains("dry seam"), "{}", text(&o.stderr));

@@ -17,8 +17,60 @@ fn inside(r: &Region, x: f64, y: f64) -> bool {
     x >= r.x[0] && x < r.x[1] && y >= r.y[0] && y < r.y[1]
 }
 
-/// The pile's solid rectangle (x0, x1, y_bottom, y_top), if any.
+/// The sheet pile as the lattice represents it: `columns` whole particle columns, each dx
+/// wide and on the fluid's lattice sites, so the gap it leaves in the soil is `thickness` =
+/// columns dx (round(t/dx), within dx/2 of the stated t); its tip on the lattice row edge
+/// nearest the stated tip, so no row under it is dropped and no pocket is left. The centre
+/// moves by at most dx/2 to put the columns on sites (odd columns: a site centre, even: a site
+/// edge). `check` and summary.json report this geometry; Terzaghi's head is computed for it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulatedPile {
+    pub x: f64,
+    pub thickness: f64,
+    pub columns: usize,
+    /// The soil surface at the pile: the top edge of the highest soil site [m].
+    pub surface: f64,
+    pub tip: f64,
+    pub top: f64,
+    /// surface - tip [m].
+    pub embedment: f64,
+}
+
+/// `SimulatedPile` of a case with a pile in soil.
+pub fn simulated_pile(case: &CaseFile) -> Option<SimulatedPile> {
+    let p = case.sheet_pile.as_ref()?;
+    let stated_surface = case.soil_surface_at(p.x)?;
+    let dx = case.resolution.dx;
+    let columns = pile_columns(p.thickness, dx);
+    let off = if columns % 2 == 1 { 0.5 } else { 0.0 };
+    let x = ((p.x / dx - off).round() + off) * dx;
+    // Soil sites have centres (j + 1/2) dx < the region's top.
+    let surface = (stated_surface / dx - 0.5).ceil() * dx;
+    let tip = ((stated_surface - p.embedment) / dx).round() * dx;
+    Some(SimulatedPile {
+        x,
+        thickness: columns as f64 * dx,
+        columns,
+        surface,
+        tip,
+        top: p.top,
+        embedment: surface - tip,
+    })
+}
+
+/// The simulated pile's solid rectangle (x0, x1, y_bottom, y_top), if any.
 pub fn pile_rect(case: &CaseFile) -> Option<[f64; 4]> {
+    let s = simulated_pile(case)?;
+    Some([
+        s.x - 0.5 * s.thickness,
+        s.x + 0.5 * s.thickness,
+        s.tip,
+        s.top,
+    ])
+}
+
+/// The pile's rectangle as the case states it.
+fn stated_pile_rect(case: &CaseFile) -> Option<[f64; 4]> {
     let p = case.sheet_pile.as_ref()?;
     let surface = case.soil_surface_at(p.x)?;
     Some([
@@ -27,6 +79,27 @@ pub fn pile_rect(case: &CaseFile) -> Option<[f64; 4]> {
         surface - p.embedment,
         p.top,
     ])
+}
+
+/// A region's edges that lie on the stated pile's faces or tip follow the pile as
+/// simulated, so that moving the pile by up to dx/2 leaves no empty column beside it and no
+/// empty row under it (the water beside the pile, the pore water under its tip).
+fn follow_pile(r: &Region, stated: Option<[f64; 4]>, sim: Option<[f64; 4]>) -> Region {
+    let mut r = *r;
+    if let (Some(a), Some(b)) = (stated, sim) {
+        let on = |u: f64, v: f64| (u - v).abs() < 1e-9;
+        for e in r.x.iter_mut() {
+            if on(*e, a[0]) {
+                *e = b[0];
+            } else if on(*e, a[1]) {
+                *e = b[1];
+            }
+        }
+        if on(r.y[1], a[2]) && r.x[0] >= b[0] - 1e-9 && r.x[1] <= b[1] + 1e-9 {
+            r.y[1] = b[2];
+        }
+    }
+    r
 }
 
 /// Free-surface level of the water region holding (x, y), if any.
@@ -93,32 +166,35 @@ fn soil_density_for(mean: f64, p: &Params) -> f32 {
     }
 }
 
-/// Number of particle columns of a pile: its thickness in dx, at least two.
+/// Number of particle columns of a pile: its thickness in dx, rounded. The case validation
+/// refuses fewer than `MIN_PILE_COLUMNS`.
 pub fn pile_columns(thickness: f64, dx: f64) -> usize {
-    ((thickness / dx).round() as usize).max(2)
+    (thickness / dx).round() as usize
 }
+
+/// The fewest particle columns a pile may have. Measured at dx = 1 cm on a 1 cm pile
+/// (2026-12-18): one column of fixed particles lets water through under 25 cm of head
+/// difference, and drawn denser (two sub-columns dx/2 apart) it holds the water but drives a
+/// 3-5 cm/s circulation beside it; two columns hold both still (`tests/runs.rs`,
+/// `tests/pile_geometry.rs`). A pile thinner than the kernel support (3 dx) leaves each
+/// side's kernel short of wall, which one column cannot make up for.
+pub const MIN_PILE_COLUMNS: usize = 2;
 
 /// Build all particles of a case. `p` must come from the same case (densities, EOS).
 pub fn build_particles(case: &CaseFile, p: &Params) -> State {
     let mut st = State::default();
     let dx = case.resolution.dx;
     let pile = pile_rect(case);
-    // Fluid sites within the pile's particle columns, or under its tip closer than dx/2,
-    // are left out.
-    let pile_half = case
-        .sheet_pile
-        .as_ref()
-        .map(|pl| 0.5 * pile_columns(pl.thickness, dx) as f64 * dx)
-        .unwrap_or(0.0);
+    let stated = stated_pile_rect(case);
+    // Fluid sites within the pile's columns, from its tip up, are left out.
     let in_pile = |x: f64, y: f64| -> bool {
-        match (pile, case.sheet_pile.as_ref()) {
-            (Some([_, _, yb, yt]), Some(pl)) => {
-                (x - pl.x).abs() < pile_half - 1e-9 && y > yb - 0.5 * dx && y < yt + 0.5 * dx
-            }
+        match pile {
+            Some([x0, x1, yb, yt]) => x > x0 && x < x1 && y > yb && y < yt + 0.5 * dx,
             _ => false,
         }
     };
     let lattice = |r: &Region, f: &mut dyn FnMut(f64, f64)| {
+        let r = &follow_pile(r, stated, pile);
         let i0 = (r.x[0] / dx).floor() as i64;
         let i1 = (r.x[1] / dx).ceil() as i64;
         let j0 = (r.y[0] / dx).floor() as i64;
@@ -179,15 +255,14 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
             }
         }
     }
-    if let (Some([_, _, yb, yt]), Some(pl)) = (pile, case.sheet_pile.as_ref()) {
-        // Columns at the fluid spacing dx, centred on the pile, as many as cover its
-        // thickness (at least two), every other one shifted by dx/2 in y: each particle
-        // stands for dx^2 like the wall layers, and nothing leaks through.
-        let ncol = pile_columns(pl.thickness, dx);
-        for c in 0..ncol {
-            let x = pl.x + (c as f64 - 0.5 * (ncol - 1) as f64) * dx;
-            let mut y = yb + 0.5 * (c % 2) as f64 * dx;
-            while y <= yt + 1e-9 {
+    if let Some(sp) = simulated_pile(case) {
+        // Columns on the lattice sites, from the tip up, every other one shifted by dx/2 in
+        // y: each particle stands for dx^2 like the wall layers, and nothing leaks through.
+        let n = sp.columns;
+        for c in 0..n {
+            let x = sp.x + (c as f64 - 0.5 * (n - 1) as f64) * dx;
+            let mut y = sp.tip + 0.5 * dx + 0.5 * (c % 2) as f64 * dx;
+            while y <= sp.top + 1e-9 {
                 st.push(Vec2::new(x as f32, y as f32), KIND_PILE, p.rho0_w, [0.0; 4]);
                 y += dx;
             }

@@ -105,13 +105,13 @@ pub fn derive(case: &mut CaseFile) -> Result<(), CaseError> {
     if let Some(m) = p.max_level {
         within("max_level", m, closed(p.upstream_level), open(h))?;
     }
-    let tip = p.soil_depth - p.embedment;
     soil.regions = vec![rect([0.0, w], [0.0, p.soil_depth])];
+    // The water on each side, split at the pile's centre: the pile leaves out the sites it
+    // holds (`geometry::build_particles`), so the water reaches its faces wherever the
+    // lattice puts them, and the pore water under its tip is there too.
     water.regions = vec![
-        rect([0.0, x0], [0.0, p.upstream_level]),
-        rect([x1, w], [0.0, p.downstream_level]),
-        // The pore water under the pile's tip, so that the ground there is saturated too.
-        rect([x0, x1], [0.0, tip]),
+        rect([0.0, p.pile_x], [0.0, p.upstream_level]),
+        rect([p.pile_x, w], [0.0, p.downstream_level]),
     ];
     case.sheet_pile = Some(SheetPile {
         x: p.pile_x,

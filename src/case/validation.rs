@@ -342,11 +342,40 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
                 ),
             ));
         }
-        if p.thickness < 0.5 * res.dx {
+        // The pile is round(t/dx) particle columns, at least two, and its tip a lattice row
+        // edge (`geometry::simulated_pile`).
+        let min = super::geometry::MIN_PILE_COLUMNS;
+        // A derived pile is named by the key the user wrote.
+        let key = |derived: &str, own: &str| {
+            if case.sheet_pile_problem.is_some() {
+                format!("sheet_pile_problem.{derived}")
+            } else {
+                format!("sheet_pile.{own}")
+            }
+        };
+        if super::geometry::pile_columns(p.thickness, res.dx) < min {
             return Err(bad(
-                "sheet_pile.thickness",
+                &key("pile_thickness", "thickness"),
                 num(p.thickness),
-                format!("must be at least dx/2 = {} m", approx(0.5 * res.dx)),
+                format!(
+                    "is {} particle column(s) at dx = {} m (round(thickness/dx)); a pile needs at least {min} (one column leaks or stirs the water beside it): dx <= {} m represents this thickness, or state at least {} m",
+                    super::geometry::pile_columns(p.thickness, res.dx),
+                    num(res.dx),
+                    approx(p.thickness / min as f64),
+                    approx(min as f64 * res.dx)
+                ),
+            ));
+        }
+        let simulated = super::geometry::simulated_pile(case).map(|s| s.embedment);
+        if simulated.is_some_and(|d| d < 0.5 * res.dx) {
+            return Err(bad(
+                &key("embedment", "embedment"),
+                num(p.embedment),
+                format!(
+                    "is represented by no lattice row at dx = {} m (the tip is put on the row edge nearest it); dx <= {} m represents it",
+                    num(res.dx),
+                    approx(p.embedment)
+                ),
             ));
         }
     }

@@ -34,6 +34,11 @@ fn load_case(args: &CheckArgs) -> Result<CaseFile, case::CaseError> {
     case::parse_validated(&text, &args.case.display().to_string(), &o)
 }
 
+/// A length without the f64 noise of the lattice arithmetic (0.45500000000000002 -> 0.455).
+fn num(v: f64) -> String {
+    format!("{}", (v * 1e9).round() / 1e9)
+}
+
 /// The classical answers for a case's own sheet pile (`seepage::pile_answer`).
 fn print_pile(c: &CaseFile) {
     match seepsph::seepage::pile_answer(c) {
@@ -41,8 +46,18 @@ fn print_pile(c: &CaseFile) {
         Some(Err(e)) => println!("sheet pile      no seepage solution: {e}"),
         Some(Ok(a)) => {
             println!(
-                "sheet pile      embedment D = {} m, thickness {} m: Terzaghi's D/2 x D prism heaves (FS = 1) at dh_c = {:.4} m (mean excess head on its base {:.3} dh)",
-                a.embedment_m, a.thickness_m, a.terzaghi_head_m, a.prism_head_ratio
+                "sheet pile      as simulated: embedment D = {} m, thickness {} m ({} particle column{}), centre x = {} m (as stated: D = {} m, thickness {} m)",
+                num(a.simulated_embedment_m),
+                num(a.simulated_thickness_m),
+                a.simulated_columns,
+                if a.simulated_columns == 1 { "" } else { "s" },
+                num(a.simulated_x_m),
+                a.embedment_m,
+                a.thickness_m
+            );
+            println!(
+                "                Terzaghi's D/2 x D prism heaves (FS = 1) at dh_c = {:.4} m (mean excess head on its base {:.3} dh; {:.4} m for the pile as stated)",
+                a.terzaghi_head_m, a.prism_head_ratio, a.terzaghi_head_stated_m
             );
             println!(
                 "                exit gradient next to the pile (top D/10) {:.3} per m of dh: it reaches i_c = {:.4} at dh = {:.4} m",

@@ -29,10 +29,10 @@ impl Probes {
                 0.5 * (pile.x + 0.5 * pile.thickness + case.tank.width),
             ])
         });
-        let prisms = geometry::pile_rect(case).map(|[x0, x1, _, _]| {
-            let pl = case.sheet_pile.as_ref().unwrap();
-            let surface = case.soil_surface_at(pl.x).unwrap_or(0.0);
-            let d = pl.embedment;
+        // The D/2 x D prisms beside the pile as simulated (its faces and embedment).
+        let prisms = geometry::simulated_pile(case).map(|sp| {
+            let (x0, x1) = (sp.x - 0.5 * sp.thickness, sp.x + 0.5 * sp.thickness);
+            let (d, surface) = (sp.embedment, sp.surface);
             (
                 [x1, x1 + 0.5 * d, surface - d, surface],
                 [x0 - 0.5 * d, x0, surface - d, surface],
@@ -105,13 +105,13 @@ impl Probes {
             r.head_difference = r.level_up - r.level_down;
         }
         if let Some(prism) = self.prism {
-            if let Some((u, v)) = prism_motion(st, prism) {
+            if let Some((u, v)) = prism_motion(st, prism, self.dx) {
                 r.uplift = u;
                 r.uplift_rate = v;
             }
         }
         if let Some(prism) = self.prism_up {
-            if let Some((u, _)) = prism_motion(st, prism) {
+            if let Some((u, _)) = prism_motion(st, prism, self.dx) {
                 r.uplift_upstream = u;
             }
         }
@@ -138,13 +138,17 @@ const FACE_TOLERANCE: f64 = 1e-6;
 
 /// Mean vertical displacement and mean vertical speed of the soil-phase particles that
 /// started in the rectangle (x0, x1, y0, y1) (tracked by initial position, since particles
-/// may be reordered); None when none did.
-fn prism_motion(st: &State, [x0, x1, y0, y1]: [f64; 4]) -> Option<(f64, f64)> {
+/// may be reordered); None when none did. A site whose centre lies on an edge (within
+/// dx/1000: the D/2-wide prism ends on a site centre when D/2 is an odd number of dx/2) is
+/// out, so that f32 rounding of the positions does not decide it.
+fn prism_motion(st: &State, [x0, x1, y0, y1]: [f64; 4], dx: f64) -> Option<(f64, f64)> {
+    let e = 1e-3 * dx;
     let (mut sum, mut vsum, mut n) = (0.0f64, 0.0f64, 0usize);
     for i in 0..st.len() {
         let o = st.pos0[i];
         let (ox, oy) = (o.x as f64, o.y as f64);
-        if is_soil_phase(st.kind[i]) && ox > x0 && ox < x1 && oy > y0 && oy < y1 {
+        let inside = ox > x0 + e && ox < x1 - e && oy > y0 + e && oy < y1 - e;
+        if is_soil_phase(st.kind[i]) && inside {
             sum += (st.pos[i].y - o.y) as f64;
             vsum += st.vel[i].y as f64;
             n += 1;

@@ -16,7 +16,8 @@ pub struct Setup {
 pub fn setup(case: &CaseFile) -> Setup {
     let grid = GridSpec::for_case(case);
     let mut params = Params::from_case(case, grid, 0);
-    let state = geometry::build_particles(case, &params);
+    let mut state = geometry::build_particles(case, &params);
+    crate::seepage::initial_pore_water(case, &mut state, &params);
     let seams = geometry::dry_seams(&state, case.resolution.dx);
     if let Some(first) = seams.first() {
         log::warn!(

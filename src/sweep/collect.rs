@@ -20,6 +20,7 @@ pub const COLUMNS: &[&str] = &[
     "first_sand_time_s",
     "max_uplift_m",
     "wall_s",
+    "simulated_embedment_m",
 ];
 
 /// One run's row: the varied values (as given), then `COLUMNS`.
@@ -46,6 +47,7 @@ fn row(m: &Manifest, dir: &Path, k: usize) -> (Vec<String>, Vec<Option<f64>>, St
         num(&s["piping"]["first_time_s"]),
         num(&s["piping"]["max_uplift_m"]),
         num(&s["wall_s"]),
+        num(&s["sheet_pile"]["simulated_embedment_m"]),
     ];
     let status = s["status"].as_str().unwrap_or("unknown").to_string();
     (values, nums, status)

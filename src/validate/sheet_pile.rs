@@ -1,6 +1,7 @@
 //! Sheet-pile heave (`cases/kodaka2001.toml` with a rising head and a `[failure]` table):
-//! the simulated onset head difference (summary.json `failure.head_difference_m`) reported as a
-//! ratio to Terzaghi's prism head computed from the case's own parameters.
+//! the simulated onset head difference (summary.json `failure.head_difference_m`) against
+//! Terzaghi's prism head computed from the case's own parameters for the pile as simulated
+//! (`geometry::simulated_pile`): an onset must be detected, and lie within ±20 % of it.
 //!
 //! Terzaghi (1943): the D/2-wide, D-deep prism of soil behind the pile heaves when the uplift
 //! of the pore water on its base, γw h̄ D/2, equals its submerged weight γ' D D/2, h̄ the mean
@@ -19,13 +20,18 @@ pub const FILE: &str = "cases/kodaka2001.toml";
 
 /// The run at each level. The flagship run up to 5 s, past the onset (3.7 s), without frames:
 /// the onset is that of the whole run, which is deterministic. --quick: the head rises twice as
-/// fast (4 cm/s) and the run stops at 3 s; the onset head is insensitive to the rate (docs/flagship.md: 0.179 m at 4 cm/s, 0.178 m at 2 cm/s, 0.185 m at 1 cm/s). --fine: the
-/// paper's resolution, dx = 5 mm (about an hour here), to 5 s as the standard level.
+/// fast (4 cm/s) and the run stops at 3 s (docs/flagship.md measures the rate's effect).
+/// --fine: the paper's resolution, dx = 5 mm (about an hour here), with the paper's 1 cm pile
+/// (two columns there; the case states 2 cm, the thinnest pile at its dx = 1 cm), to 5 s as
+/// the standard level.
 pub fn level(c: &mut CaseFile, quick: bool, fine: bool) {
     c.run.frame_every = 0.0;
     c.run.t_end = c.run.t_end.min(5.0);
     if fine {
         c.resolution.dx = 0.005;
+        if let Some(p) = c.sheet_pile.as_mut() {
+            p.thickness = 0.01;
+        }
     }
     if quick {
         if let Some(f) = c.inflow.as_mut() {
@@ -64,8 +70,8 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     };
     let t_on = f.time_s.unwrap_or(f64::NAN);
     let criterion = f.criterion.clone();
-    // The ratio is reported (its band waits for the pile as simulated, docs/validation.md);
-    // an onset that was not detected, or has no head, fails: 1 = measured, NaN = not.
+    // An onset that was not detected, or has no head, fails (1 = measured, NaN = not); the
+    // onset must lie within ±20 % of Terzaghi's head for the pile as simulated (#19).
     let checks = vec![
         Check::new(
             "heave onset detected, with its head difference",
@@ -80,7 +86,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             onset,
             dh_c,
             ErrorKind::Ratio,
-            None,
+            Some(0.2),
             "m",
         ),
     ];
@@ -117,8 +123,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         runs: vec![info],
         notes: format!(
             "Terzaghi: h̄/Δh = {ratio:.4} (FD on a {} m cell grid), Δh_c = γ' D/(γw h̄/Δh) = {dh_c:.4} m; \
-             simulated onset at t = {t_on:.3} s, Δh = {onset:.4} m, criterion {criterion}; ratio reported only",
-            0.0025
+             simulated onset at t = {t_on:.3} s, Δh = {onset:.4} m, criterion {criterion}; the pile as simulated: D = {:.4} m, thickness {:.4} m",
+            0.0025,
+            seep.pile_d,
+            seep.pile_t
         ),
     })
 }
@@ -138,14 +146,15 @@ mod tests {
             let mut c = base.clone();
             level(&mut c, quick, fine);
             let rise = c.inflow.as_ref().unwrap().rise_rate;
-            (c.resolution.dx, c.run.t_end, c.run.frame_every, rise)
+            let t = c.sheet_pile.as_ref().unwrap().thickness;
+            (c.resolution.dx, c.run.t_end, c.run.frame_every, rise, t)
         };
-        // Standard: the case's dx and rate, to 5 s, no frames.
-        assert_eq!(at(false, false), (0.01, 5.0, 0.0, 0.02));
+        // Standard: the case's dx, pile and rate, to 5 s, no frames.
+        assert_eq!(at(false, false), (0.01, 5.0, 0.0, 0.02, 0.02));
         // Quick: 4 cm/s to 3 s.
-        assert_eq!(at(true, false), (0.01, 3.0, 0.0, 0.04));
-        // Fine: the paper's 5 mm, to 5 s.
-        assert_eq!(at(false, true), (0.005, 5.0, 0.0, 0.02));
+        assert_eq!(at(true, false), (0.01, 3.0, 0.0, 0.04, 0.02));
+        // Fine: the paper's 5 mm and 1 cm pile, to 5 s.
+        assert_eq!(at(false, true), (0.005, 5.0, 0.0, 0.02, 0.01));
     }
 
     #[test]
