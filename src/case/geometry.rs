@@ -3,8 +3,10 @@
 //! particle and a soil particle share the site, as in the paper's superposed two-phase model.
 //! Walls are `boundary_layers` rows of fixed particles behind each side and the floor, every
 //! other row shifted by dx/2 (the staggered layout of the paper's fig. 2). The sheet pile is
-//! filled with staggered columns. Initial densities follow hydrostatic water and geostatic
-//! (K0 = 1 - sin phi) soil so that a case starts close to rest. Fully deterministic.
+//! whole staggered columns on the lattice (`simulated_pile`). Initial densities follow
+//! hydrostatic water and geostatic (K0 = 1 - sin phi) soil so that a case starts close to rest
+//! (`seepage::initial_pore_water` then puts a pile problem's pore water in steady seepage).
+//! Fully deterministic.
 
 use super::{CaseFile, Region};
 use crate::physics::{
@@ -175,9 +177,10 @@ pub fn pile_columns(thickness: f64, dx: f64) -> usize {
 /// The fewest particle columns a pile may have. Measured at dx = 1 cm on a 1 cm pile
 /// (2026-12-18): one column of fixed particles lets water through under 25 cm of head
 /// difference, and drawn denser (two sub-columns dx/2 apart) it holds the water but drives a
-/// 3-5 cm/s circulation beside it; two columns hold both still (`tests/runs.rs`,
-/// `tests/pile_geometry.rs`). A pile thinner than the kernel support (3 dx) leaves each
-/// side's kernel short of wall, which one column cannot make up for.
+/// 3-5 cm/s circulation beside it; two columns hold both still (the tests
+/// `pile_geometry::the_pile_does_not_leak` and `runs::thin_pile_holds_two_levels_without_circulation`,
+/// run on one-column scratch builds, not kept). A pile thinner than the kernel support (3 dx)
+/// leaves each side's kernel short of wall, which one column cannot make up for.
 pub const MIN_PILE_COLUMNS: usize = 2;
 
 /// Build all particles of a case. `p` must come from the same case (densities, EOS).

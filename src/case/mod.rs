@@ -1,7 +1,7 @@
 //! Case files: loading and parsing (here), the TOML schema (`schema`), command-line
 //! overrides (`overrides`), the queries the solver setup asks of a case (`queries`), field
 //! validation with errors that name the field, the bad value and the allowed range
-//! (`validation`, `validation_flow`), the derived constants (`derive`) and the particles
+//! (`validation`, `validation_flow`, `validation_pile`), the derived constants (`derive`) and the particles
 //! (`geometry`).
 
 pub mod derive;
@@ -13,6 +13,7 @@ pub mod schema;
 pub mod settings;
 mod validation;
 mod validation_flow;
+mod validation_pile;
 
 pub use derive::Derived;
 pub use overrides::Overrides;
