@@ -116,8 +116,9 @@ impl Probes {
             }
         }
         if let Some([up, down]) = self.pile_faces() {
-            // A lattice column can lie on the upstream face (at dx = 1 cm the sites under
-            // the pile's faces): it counts as upstream, whichever way f32 rounds it.
+            // The pile as simulated has its faces on site edges, but a case built otherwise
+            // (a VTU read back, a hand-made state) may have a column on the upstream face:
+            // it counts as upstream, whichever way f32 rounds it.
             let up = up + FACE_TOLERANCE;
             let n = (0..st.len())
                 .filter(|&i| {
