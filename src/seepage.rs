@@ -63,6 +63,22 @@ impl HeadField {
 }
 
 impl Seepage {
+    /// The soil rectangle of a case with its pile as simulated, on the lattice's soil surface.
+    pub fn for_pile(
+        case: &CaseFile,
+        sp: &crate::case::geometry::SimulatedPile,
+        cell: f64,
+    ) -> Seepage {
+        Seepage {
+            width: case.tank.width,
+            depth: sp.surface,
+            pile_x: sp.x,
+            pile_t: sp.thickness,
+            pile_d: sp.embedment,
+            cell,
+        }
+    }
+
     /// Solve ∇²h = 0 with h = 1 on the upstream surface, 0 downstream (SOR, to a change below
     /// `tol` per sweep).
     pub fn solve(&self, tol: f64) -> HeadField {
@@ -211,29 +227,26 @@ fn terzaghi_field(
     simulated: bool,
 ) -> Result<(f64, f64, Seepage, HeadField), String> {
     let pile = case.sheet_pile.as_ref().ok_or("case has no sheet pile")?;
-    let depth = case
-        .soil_surface_at(pile.x)
-        .ok_or("no soil at the sheet pile")?;
-    // As simulated: the lattice's soil surface (its top row's edge), too.
-    let (x, t, d, depth) = if simulated {
+    let s = if simulated {
         let sp = crate::case::geometry::simulated_pile(case).ok_or("no soil at the sheet pile")?;
-        (sp.x, sp.thickness, sp.embedment, sp.surface)
+        Seepage::for_pile(case, &sp, cell)
     } else {
-        (pile.x, pile.thickness, pile.embedment, depth)
-    };
-    let s = Seepage {
-        width: case.tank.width,
-        depth,
-        pile_x: x,
-        pile_t: t,
-        pile_d: d,
-        cell,
+        Seepage {
+            width: case.tank.width,
+            depth: case
+                .soil_surface_at(pile.x)
+                .ok_or("no soil at the sheet pile")?,
+            pile_x: pile.x,
+            pile_t: pile.thickness,
+            pile_d: pile.embedment,
+            cell,
+        }
     };
     let f = s.solve(1e-10);
     let ratio = s.prism_base_mean(&f);
-    let dr = Derived::from_case(case);
+    let d = Derived::from_case(case);
     let gw = case.water.as_ref().map(|w| w.density).unwrap_or(1000.0) * case.gravity;
-    let dh_c = dr.submerged_unit_weight * d / (gw * ratio);
+    let dh_c = d.submerged_unit_weight * s.pile_d / (gw * ratio);
     Ok((dh_c, ratio, s, f))
 }
 
@@ -324,15 +337,7 @@ pub fn initial_pore_water(
     if dh <= 0.0 {
         return;
     }
-    let s = Seepage {
-        width: case.tank.width,
-        depth: sp.surface,
-        pile_x: sp.x,
-        pile_t: sp.thickness,
-        pile_d: sp.embedment,
-        cell: case.resolution.dx,
-    };
-    let f = s.solve(1e-10);
+    let f = Seepage::for_pile(case, &sp, case.resolution.dx).solve(1e-10);
     let gw = p.rho0_w as f64 * case.gravity;
     for i in 0..st.len() {
         let (x, y) = (st.pos[i].x as f64, st.pos[i].y as f64);

@@ -44,19 +44,23 @@ pub fn simulated_pile(case: &CaseFile) -> Option<SimulatedPile> {
     let stated_surface = case.soil_surface_at(p.x)?;
     let dx = case.resolution.dx;
     let columns = pile_columns(p.thickness, dx);
-    let off = if columns % 2 == 1 { 0.5 } else { 0.0 };
-    let x = ((p.x / dx - off).round() + off) * dx;
+    // Counted in whole half-sites and rows, so that the lengths are n dx, not differences.
+    let half_sites = if columns % 2 == 1 {
+        2.0 * (p.x / dx - 0.5).round() + 1.0
+    } else {
+        2.0 * (p.x / dx).round()
+    };
     // Soil sites have centres (j + 1/2) dx < the region's top.
-    let surface = (stated_surface / dx - 0.5).ceil() * dx;
-    let tip = ((stated_surface - p.embedment) / dx).round() * dx;
+    let surface_rows = (stated_surface / dx - 0.5).ceil();
+    let tip_rows = ((stated_surface - p.embedment) / dx).round();
     Some(SimulatedPile {
-        x,
+        x: half_sites * 0.5 * dx,
         thickness: columns as f64 * dx,
         columns,
-        surface,
-        tip,
+        surface: surface_rows * dx,
+        tip: tip_rows * dx,
         top: p.top,
-        embedment: surface - tip,
+        embedment: (surface_rows - tip_rows) * dx,
     })
 }
 

@@ -33,7 +33,7 @@ pub fn answer(s: &Summary) -> Vec<String> {
         let c = &p.classical;
         let mut l = format!(
             "Terzaghi's dh_c = {:.4} m for this pile and soil (D = {} m as simulated); the exit gradient reaches i_c at dh = {:.4} m",
-            c.terzaghi_head_m, (c.simulated_embedment_m * 1e9).round() / 1e9, c.exit_gradient_head_m
+            c.terzaghi_head_m, c.simulated_embedment_m, c.exit_gradient_head_m
         );
         if let Some(r) = p.onset_to_terzaghi {
             l += &format!("; onset / Terzaghi = {r:.3}");

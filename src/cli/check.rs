@@ -34,11 +34,6 @@ fn load_case(args: &CheckArgs) -> Result<CaseFile, case::CaseError> {
     case::parse_validated(&text, &args.case.display().to_string(), &o)
 }
 
-/// A length without the f64 noise of the lattice arithmetic (0.45500000000000002 -> 0.455).
-fn num(v: f64) -> String {
-    format!("{}", (v * 1e9).round() / 1e9)
-}
-
 /// The classical answers for a case's own sheet pile (`seepage::pile_answer`).
 fn print_pile(c: &CaseFile) {
     match seepsph::seepage::pile_answer(c) {
@@ -47,11 +42,11 @@ fn print_pile(c: &CaseFile) {
         Some(Ok(a)) => {
             println!(
                 "sheet pile      as simulated: embedment D = {} m, thickness {} m ({} particle column{}), centre x = {} m (as stated: D = {} m, thickness {} m)",
-                num(a.simulated_embedment_m),
-                num(a.simulated_thickness_m),
+                a.simulated_embedment_m,
+                a.simulated_thickness_m,
                 a.simulated_columns,
                 if a.simulated_columns == 1 { "" } else { "s" },
-                num(a.simulated_x_m),
+                a.simulated_x_m,
                 a.embedment_m,
                 a.thickness_m
             );

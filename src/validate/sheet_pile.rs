@@ -14,11 +14,11 @@
 use super::plot::{Plot, Style};
 use super::{CaseOutcome, Check, Ctx, ErrorKind};
 use crate::case::CaseFile;
-pub use crate::seepage::{deep_layer_head, terzaghi, HeadField, Seepage};
+pub use crate::seepage::{deep_layer_head, terzaghi, HeadField, Seepage, CELL};
 
 pub const FILE: &str = "cases/kodaka2001.toml";
 
-/// The run at each level. The flagship run up to 5 s, past the onset (3.7 s), without frames:
+/// The run at each level. The flagship run up to 5 s, past the onset (3.4 s), without frames:
 /// the onset is that of the whole run, which is deterministic. --quick: the head rises twice as
 /// fast (4 cm/s) and the run stops at 3 s (docs/flagship.md measures the rate's effect).
 /// --fine: the paper's resolution, dx = 5 mm (about an hour here), with the paper's 1 cm pile
@@ -56,7 +56,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     let (quick, fine) = (ctx.quick(), ctx.fine());
     let case = ctx.load(FILE, |c| level(c, quick, fine))?;
     let dx = case.resolution.dx;
-    let (dh_c, ratio, seep) = terzaghi(&case, 0.0025)?;
+    let (dh_c, ratio, seep) = terzaghi(&case, CELL)?;
     let (res, _s, info) = ctx.run_sampled(&case, FILE, "run", &[], &mut |_, _| {})?;
     let f = res
         .summary
@@ -124,7 +124,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         notes: format!(
             "Terzaghi: h̄/Δh = {ratio:.4} (FD on a {} m cell grid), Δh_c = γ' D/(γw h̄/Δh) = {dh_c:.4} m; \
              simulated onset at t = {t_on:.3} s, Δh = {onset:.4} m, criterion {criterion}; the pile as simulated: D = {:.4} m, thickness {:.4} m",
-            0.0025,
+            CELL,
             seep.pile_d,
             seep.pile_t
         ),
@@ -219,7 +219,7 @@ mod tests {
         // the prism base sees less than in a deep layer (0.354); grid-converged to 0.01.
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/kodaka2001.toml");
         let c = crate::case::load_validated(std::path::Path::new(path)).unwrap();
-        let (dh_c, ratio, _) = terzaghi(&c, 0.0025).unwrap();
+        let (dh_c, ratio, _) = terzaghi(&c, CELL).unwrap();
         println!("kodaka2001: h/dh = {ratio:.4}, Terzaghi dh_c = {dh_c:.4} m");
         assert!(ratio > 0.2 && ratio < 0.354, "{ratio}");
         let (_, fine, _) = terzaghi(&c, 0.00125).unwrap();
