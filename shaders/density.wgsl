@@ -5,13 +5,14 @@
 //            u the velocity the particles move with (vel.zw; for soil v = vel.xy)
 //   grad_v = sum_j V_j (v_j - v_i) (x) grad_i W_ij as [dvx/dx, dvx/dy, dvy/dx, dvy/dy]
 //   pore_p = Shepard average of the water pressure around a soil particle
-//   transport = [n, v_s.x, v_s.y, f] at a water particle (solver::transport)
+//   transport = [n, v_s.x, v_s.y, f/n_soil] at a water particle (solver::transport)
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
 // (v, u): the velocity and the transport velocity (solver::transport).
 @group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> rho: array<f32>;
+// (rho, rho_kin): the density and the kinematic density (state::State::rho_kin).
+@group(0) @binding(3) var<storage, read> rho: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> pressure: array<f32>;
 @group(0) @binding(5) var<storage, read> kind: array<u32>;
 @group(0) @binding(6) var<storage, read> start: array<u32>;
@@ -49,7 +50,7 @@ fn density_strain_rate(
     }
     let water = ki == KIND_WATER;
     let mass = select(params.mass_s, params.mass_w, water);
-    let rho_i = rho[i];
+    let rho_i = rho[i].x;
     let vui = vel[i];
     let vi = vui.xy;
     let ui = vui.zw;
@@ -60,6 +61,7 @@ fn density_strain_rate(
     var w_sum = 0.0;
     var soil_cover = 0.0;
     var soil_vel = vec2<f32>(0.0);
+    var soil_solid = 0.0;
     var water_cover = 0.0;
 
     let cc = cell_coords(xi, params);
@@ -91,19 +93,20 @@ fn density_strain_rate(
                 }
                 drho = drho - mass * (du.x * g.x + du.y * g.y);
                 if same && water && params.delta_w > 0.0 {
-                    drho = drho + delta_diffusion(rho_i, rho[j], d, r2, f, params);
+                    drho = drho + delta_diffusion(rho_i, rho[j].x, d, r2, f, params);
                 }
-                let gv = g * (mass / select(rho_i, rho[j], same));
+                let gv = g * (mass / select(rho_i, rho[j].x, same));
                 l = l + vec4<f32>(dv.x * gv.x, dv.x * gv.y, dv.y * gv.x, dv.y * gv.y);
                 if same && water {
-                    water_cover = water_cover + wendland_w(r2, params) * (params.mass_w / rho[j]);
+                    water_cover = water_cover + wendland_w(r2, params) * (params.mass_w / rho[j].x);
                 }
             } else if water && is_porous(kj) {
                 let w = wendland_w(r2, params) * (params.dx * params.dx);
                 soil_cover = soil_cover + w;
                 soil_vel = soil_vel + vel[j].xy * w;
+                soil_solid = soil_solid + w * (1.0 - skeleton_porosity(rho[j].y, params));
             } else if !water && kj == KIND_WATER {
-                let w = wendland_w(r2, params) * (params.mass_w / rho[j]);
+                let w = wendland_w(r2, params) * (params.mass_w / rho[j].x);
                 pw_sum = pw_sum + w * pressure[j];
                 w_sum = w_sum + w;
             }
@@ -112,7 +115,7 @@ fn density_strain_rate(
     var pore = 0.0;
     var t = vec4<f32>(1.0, 0.0, 0.0, 1.0);
     if water {
-        t = water_transport(soil_cover, soil_vel, water_cover, params);
+        t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
     } else if w_sum > 0.0 {
         pore = pw_sum / w_sum;
     }

@@ -1,5 +1,5 @@
 // Soil filter (cpu::filter::soil_filter): at the start of every `filter_every`-th step, each
-// soil particle's density and deviatoric stress become their moving-least-squares fit,
+// soil particle's density, kinematic density and deviatoric stress become their moving-least-squares fit,
 // linear, over the soil around it (cpu::filter::average; V_j = m_s / rho_j, i included;
 // Shepard's average where the neighbourhood is too thin, cpu::filter::mls_beta), and the
 // Hooke pressure (eq. 19) and Mohr-Coulomb return follow. Reads set k (y^n), writes the
@@ -12,13 +12,14 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> clock: Clock;
 @group(0) @binding(2) var<storage, read> pos: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read> rho: array<f32>;
+// (rho, rho_kin): the density and the kinematic density (state::State::rho_kin).
+@group(0) @binding(3) var<storage, read> rho: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> pressure: array<f32>;
 @group(0) @binding(5) var<storage, read> stress: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> kind: array<u32>;
 @group(0) @binding(7) var<storage, read> start: array<u32>;
 @group(0) @binding(8) var<storage, read> sorted: array<u32>;
-@group(0) @binding(9) var<storage, read_write> rho_out: array<f32>;
+@group(0) @binding(9) var<storage, read_write> rho_out: array<vec2<f32>>;
 @group(0) @binding(10) var<storage, read_write> pressure_out: array<f32>;
 @group(0) @binding(11) var<storage, read_write> stress_out: array<vec4<f32>>;
 
@@ -73,6 +74,7 @@ fn soil_filter(
     var a0 = vec4<f32>(0.0); // a00, a01, a02, a11
     var a1 = vec2<f32>(0.0); // a12, a22
     var f_rho = vec3<f32>(0.0);
+    var f_rk = vec3<f32>(0.0);
     var f_s0 = vec4<f32>(0.0);
     var f_s1 = vec4<f32>(0.0);
     var f_s2 = vec4<f32>(0.0);
@@ -89,14 +91,17 @@ fn soil_filter(
             if r2 >= s2 || kind[j] != KIND_SOIL {
                 continue;
             }
-            let w = wendland_w(r2, params) * (params.mass_s / rho[j]);
+            let rr = rho[j];
+            let w = wendland_w(r2, params) * (params.mass_s / rr.x);
             let px = -d.x * inv_h;
             let py = -d.y * inv_h;
             a0 = a0 + vec4<f32>(w, w * px, w * py, w * px * px);
             a1 = a1 + vec2<f32>(w * px * py, w * py * py);
-            let rj = rho[j];
+            let rj = rr.x;
+            let rkj = rr.y;
             let sj = stress[j];
             f_rho = f_rho + vec3<f32>(w * rj, w * px * rj, w * py * rj);
+            f_rk = f_rk + vec3<f32>(w * rkj, w * px * rkj, w * py * rkj);
             f_s0 = f_s0 + w * sj;
             f_s1 = f_s1 + w * px * sj;
             f_s2 = f_s2 + w * py * sj;
@@ -105,9 +110,10 @@ fn soil_filter(
     // i itself is among its neighbours, so a00 > 0.
     let b = mls_beta(a0, a1);
     let rho_f = b.x * f_rho.x + b.y * f_rho.y + b.z * f_rho.z;
+    let rk_f = b.x * f_rk.x + b.y * f_rk.y + b.z * f_rk.z;
     let s_f = b.x * f_s0 + b.y * f_s1 + b.z * f_s2;
     let p_f = hooke_pressure(rho_f, params);
-    rho_out[i] = rho_f;
+    rho_out[i] = vec2<f32>(rho_f, rk_f);
     pressure_out[i] = p_f;
     stress_out[i] = mohr_coulomb_return(s_f, p_f, params);
 }

@@ -27,7 +27,8 @@ struct InflowState {
 @group(0) @binding(4) var<storage, read_write> pos: array<vec2<f32>>;
 // (v, u): velocity and transport velocity.
 @group(0) @binding(5) var<storage, read_write> vel: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> rho: array<f32>;
+// (rho, rho_kin).
+@group(0) @binding(6) var<storage, read_write> rho: array<vec2<f32>>;
 @group(0) @binding(7) var<storage, read_write> pressure: array<f32>;
 @group(0) @binding(8) var<storage, read_write> stress: array<vec4<f32>>;
 
@@ -99,7 +100,7 @@ fn spawn_write(
         bitcast<f32>(flow.row_y_bits),
     );
     vel[i] = vec4<f32>(0.0);
-    rho[i] = params.rho0_w;
+    rho[i] = vec2<f32>(params.rho0_w);
     pressure[i] = 0.0;
     stress[i] = vec4<f32>(0.0);
     kind[i] = KIND_WATER;

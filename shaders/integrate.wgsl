@@ -27,7 +27,9 @@ const STAGE_CORRECTOR: u32 = 1u;
 @group(0) @binding(3) var<storage, read> pos_n: array<vec2<f32>>;
 // (v, u): velocity and transport velocity (solver::transport).
 @group(0) @binding(4) var<storage, read> vel_n: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read> rho_n: array<f32>;
+// (rho, rho_kin): the density and the kinematic density, which takes the same rate and
+// neither cap (state::State::rho_kin).
+@group(0) @binding(5) var<storage, read> rho_n: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read> pressure_n: array<f32>;
 @group(0) @binding(7) var<storage, read> stress_n: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> kind: array<u32>;
@@ -36,7 +38,7 @@ const STAGE_CORRECTOR: u32 = 1u;
 @group(0) @binding(11) var<storage, read> acc: array<vec2<f32>>;
 @group(0) @binding(12) var<storage, read_write> pos_out: array<vec2<f32>>;
 @group(0) @binding(13) var<storage, read_write> vel_out: array<vec4<f32>>;
-@group(0) @binding(14) var<storage, read_write> rho_out: array<f32>;
+@group(0) @binding(14) var<storage, read_write> rho_out: array<vec2<f32>>;
 @group(0) @binding(15) var<storage, read_write> pressure_out: array<f32>;
 @group(0) @binding(16) var<storage, read_write> stress_out: array<vec4<f32>>;
 @group(0) @binding(17) var<storage, read> seep: array<f32>;
@@ -59,7 +61,9 @@ fn integrate(
     let vu_n = vel_n[i];
     var v = vu_n.xy;
     var u = vu_n.zw;
-    var rho = rho_n[i];
+    let rr_n = rho_n[i];
+    var rho = rr_n.x;
+    var rho_k = rr_n.y;
     var pr = pressure_n[i];
     var s = stress_n[i];
     if is_mobile(k) && dt > 0.0 {
@@ -70,13 +74,15 @@ fn integrate(
         if stage.stage == STAGE_PREDICTOR {
             v = vu_n.xy + a * half;
             x = pos_n[i] + vu_n.zw * half;
-            rho = rho_n[i] + half * drho[i];
+            rho = rr_n.x + half * drho[i];
+            rho_k = rr_n.y + half * drho[i];
             s = stress_n[i] + half * ds;
         } else {
             let v_half = vu_n.xy + a * half;
             x = pos_n[i] + transport_velocity(v_half, t) * dt;
             v = vu_n.xy + a * dt;
-            rho = rho_n[i] + dt * drho[i];
+            rho = rr_n.x + dt * drho[i];
+            rho_k = rr_n.y + dt * drho[i];
             s = stress_n[i] + dt * ds;
         }
         u = transport_velocity(v, t);
@@ -108,7 +114,7 @@ fn integrate(
     }
     pos_out[i] = x;
     vel_out[i] = vec4<f32>(v, u);
-    rho_out[i] = rho;
+    rho_out[i] = vec2<f32>(rho, rho_k);
     pressure_out[i] = pr;
     stress_out[i] = s;
 }

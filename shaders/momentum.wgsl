@@ -6,14 +6,15 @@
 //   soil:  sigma_b = (min(sigma_xx,i, -p_apex), min(sigma_yy,i - gamma' (y_i - y_b), -p_apex),
 //          sigma_xy,i), rho_b = rho_i; the pore pressure continued hydrostatically into walls.
 // acc = the acceleration including gravity; zero for walls, pile and held soil. seep = the
-// upward local hydraulic gradient (n/k) [sum_a V_a (v_a - v_i) W_ia]_y on soil-phase
+// upward local hydraulic gradient (n_i/k_i) [sum_a V_a (v_a - v_i) W_ia]_y on soil-phase
 // particles, for the erosion law; zero for the other kinds. Sediment moves as soil.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
 // (v, u): the pore velocity, on which the drag acts, and the transport velocity.
 @group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> rho: array<f32>;
+// (rho, rho_kin): the density and the kinematic density, from which the soil's porosity.
+@group(0) @binding(3) var<storage, read> rho: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> pressure: array<f32>;
 @group(0) @binding(5) var<storage, read> stress: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> kind: array<u32>;
@@ -21,7 +22,7 @@
 @group(0) @binding(8) var<storage, read> sorted: array<u32>;
 @group(0) @binding(9) var<storage, read> grad_v: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read> pore_p: array<f32>;
-// [n, v_s.x, v_s.y, f] at water particles (solver::transport).
+// [n, v_s.x, v_s.y, f/n_soil] at water particles (solver::transport).
 @group(0) @binding(11) var<storage, read> transport: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read_write> acc_out: array<vec2<f32>>;
 @group(0) @binding(13) var<storage, read_write> seep_out: array<f32>;
@@ -75,7 +76,7 @@ fn water_acc(i: u32) -> vec2<f32> {
     let p = params;
     let xi = pos[i];
     let vi = vel[i].xy;
-    let rho_i = rho[i];
+    let rho_i = rho[i].x;
     let p_i = pressure[i];
     let ir2 = 1.0 / (rho_i * rho_i);
     let tau_i = viscous_stress(grad_v[i], p.mu_w);
@@ -102,7 +103,7 @@ fn water_acc(i: u32) -> vec2<f32> {
                 var p_j: f32;
                 var tau_j: vec3<f32>;
                 if kj == KIND_WATER {
-                    rho_j = rho[j];
+                    rho_j = rho[j].x;
                     p_j = pressure[j];
                     tau_j = viscous_stress(grad_v[j], p.mu_w);
                 } else {
@@ -128,19 +129,24 @@ fn water_acc(i: u32) -> vec2<f32> {
                 let txy = tau_i.z * ir2 + tau_j.z * jr2;
                 a = a + p.mass_w * (fence2(vec2<f32>(txx * g.x + txy * g.y, txy * g.x + tyy * g.y)) - iso * g);
             } else if is_porous(kj) {
-                let vol = p.mass_s / rho[j];
-                drag = drag + (vi - vel[j].xy) * (vol * wendland_w(r2, p));
+                // eq. 25 with soil particle j's own n/k.
+                let rj = rho[j];
+                let d_j = drag_coefficient(skeleton_porosity(rj.y, p), p);
+                let vol = p.mass_s / rj.x;
+                drag = drag + (vi - vel[j].xy) * (vol * wendland_w(r2, p) * d_j);
             }
         }
     }
-    return a - drag * (p.drag_w * drag_scale(transport[i], p) / rho_i);
+    return a - drag * (drag_scale(transport[i]) / rho_i);
 }
 
 fn soil_acc(i: u32) -> vec2<f32> {
     let p = params;
     let xi = pos[i];
     let vi = vel[i].xy;
-    let rho_i = rho[i];
+    let rho_i = rho[i].x;
+    let n_i = skeleton_porosity(rho[i].y, p);
+    let d_i = drag_coefficient(n_i, p);
     let p_i = pressure[i];
     let s_i = stress[i];
     let ir2 = 1.0 / (rho_i * rho_i);
@@ -173,7 +179,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
                 if is_soil_phase(kj) {
                     let s = stress[j];
                     let pj = pressure[j];
-                    rho_j = rho[j];
+                    rho_j = rho[j].x;
                     sig_j = vec3<f32>(s.x - pj, s.y - pj, s.z);
                 } else {
                     // Mirror with the weight of the soil between, compression only.
@@ -201,11 +207,11 @@ fn soil_acc(i: u32) -> vec2<f32> {
                 a = a + p.mass_s * vec2<f32>(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
             }
             if kj == KIND_WATER {
-                let vol = p.mass_w / rho[j];
+                let vol = p.mass_w / rho[j].x;
                 pore = pore + g * (vol * (pressure[j] - pbar));
                 // Equal and opposite to the water's drag on its water mass n_a m.
                 let t = transport[j];
-                let s_a = drag_scale(t, p) * (t.x / p.porosity);
+                let s_a = drag_scale(t) * soil_drag_share(t.x, n_i, p);
                 drag = drag + (vel[j].xy - vi) * (vol * wendland_w(r2, p) * s_a);
             } else if is_boundary(kj) {
                 // The pore pressure continued hydrostatically into the wall.
@@ -213,9 +219,9 @@ fn soil_acc(i: u32) -> vec2<f32> {
             }
         }
     }
-    // n / k = drag_w / gamma_w.
-    seep_out[i] = drag.y * (p.drag_w / (p.rho0_w * p.gravity));
-    return fence2(a + drag * (p.drag_s / rho_i)) - pore * (p.buoyancy_fraction / rho_i);
+    // Darcy: i = d_i (v - v_s) / gamma_w; the drag sum is n (v - v_s) inside the soil.
+    seep_out[i] = drag.y / soil_drag_share(n_i, n_i, p) * (d_i / (p.rho0_w * p.gravity));
+    return fence2(a + drag * (d_i / rho_i)) - pore * (buoyancy_share(n_i, p) / rho_i);
 }
 
 @compute @workgroup_size(WG_SIZE)

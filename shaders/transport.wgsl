@@ -5,15 +5,16 @@
 // ratio above which a water particle is inside the soil,
 const FULL_COVER: f32 = 0.95;
 
-// [n, v_s.x, v_s.y, f] of a water particle from its soil cover, the soil's sum of dx^2 W v
-// and its water cover.
-fn water_transport(soil_cover: f32, soil_vel: vec2<f32>, water_cover: f32, p: Params) -> vec4<f32> {
+// [n, v_s.x, v_s.y, f / n_soil] of a water particle from its soil cover, the soil's sums of
+// dx^2 W v and dx^2 W (1 - n_i), and its water cover.
+fn water_transport(soil_cover: f32, soil_vel: vec2<f32>, soil_solid: f32, water_cover: f32) -> vec4<f32> {
     if soil_cover <= 0.0 {
         return vec4<f32>(1.0, 0.0, 0.0, 1.0);
     }
     let c = min(soil_cover / (water_cover * FULL_COVER), 1.0);
     let vs = soil_vel / soil_cover;
-    return vec4<f32>(porosity_of_cover(c, p.porosity), vs.x, vs.y, c / soil_cover);
+    let n_soil = 1.0 - soil_solid / soil_cover;
+    return vec4<f32>(porosity_of_cover(c, n_soil), vs.x, vs.y, c / soil_cover / n_soil);
 }
 
 // n = 1 - (1 - n_soil) c for the capped cover ratio c: exactly the soil's inside it.
@@ -24,16 +25,48 @@ fn porosity_of_cover(c: f32, n_soil: f32) -> f32 {
     return 1.0 - (1.0 - n_soil) * c;
 }
 
-// The factor on the drag of a water particle with transport t: n_a/n times f.
-fn drag_scale(t: vec4<f32>, p: Params) -> f32 {
-    if p.porosity > 0.0 {
-        return t.x / p.porosity * t.w;
-    }
-    return 1.0;
+// The factor on the drag of a water particle with transport t: n_a/n_soil times f.
+fn drag_scale(t: vec4<f32>) -> f32 {
+    return t.x * t.w;
 }
 
 // u = v_s + n (v - v_s).
 fn transport_velocity(v: vec2<f32>, t: vec4<f32>) -> vec2<f32> {
     let vs = vec2<f32>(t.y, t.z);
     return vs + (v - vs) * t.x;
+}
+
+// The soil's porosity and drag (src/physics/mod.rs, same names and operations).
+const COUPLING_PAPER: u32 = 1u;
+const PERMEABILITY_KOZENY_CARMAN: u32 = 1u;
+const POROSITY_MIN: f32 = 0.01;
+
+// 1 - n = (1 - n0) rho_kin / rho0_s, in [POROSITY_MIN, 1].
+fn skeleton_porosity(rho_kin: f32, p: Params) -> f32 {
+    return clamp(1.0 - (1.0 - p.porosity) * (rho_kin / p.rho0_s), POROSITY_MIN, 1.0);
+}
+
+// n gamma_w / k(n): constant k, or Kozeny-Carman.
+fn drag_coefficient(n: f32, p: Params) -> f32 {
+    if p.permeability_law == PERMEABILITY_KOZENY_CARMAN {
+        let r = (1.0 - n) / n;
+        return p.drag_w * p.kc_scale * r * r;
+    }
+    return p.drag_w * (n / p.porosity);
+}
+
+// The skeleton's share of water a's pair drag: its water mass n_a (mixture), n_a / n_i (paper).
+fn soil_drag_share(n_a: f32, n_i: f32, p: Params) -> f32 {
+    if p.coupling == COUPLING_PAPER {
+        return n_a / n_i;
+    }
+    return n_a;
+}
+
+// The skeleton's share of the pore-pressure gradient: 1 - n (mixture), 1 (paper).
+fn buoyancy_share(n: f32, p: Params) -> f32 {
+    if p.coupling == COUPLING_PAPER {
+        return 1.0;
+    }
+    return 1.0 - n;
 }

@@ -25,6 +25,11 @@ pub struct State {
     /// which the drag and the momentum act. Equal to `vel` in free water and for every other
     /// kind.
     pub vel_adv: Vec<Vec2>,
+    /// Kinematic density: `rho` integrated from the same continuity rate without the
+    /// tension cap and the sediment's no-tension floor, so it follows the skeleton's volume
+    /// when the soil loosens past the apex; the soil's porosity follows from it
+    /// (`physics::skeleton_porosity`). Equal to `rho` for water; not integrated for walls.
+    pub rho_kin: Vec<f32>,
 }
 
 impl State {
@@ -46,6 +51,7 @@ impl State {
         self.id.push(self.id.len() as u32);
         self.pos0.push(pos);
         self.vel_adv.push(Vec2::ZERO);
+        self.rho_kin.push(rho);
     }
 
     /// Reorder every field so that new index k holds old particle `order[k]`.
@@ -63,6 +69,7 @@ impl State {
         apply(&mut self.id, order);
         apply(&mut self.pos0, order);
         apply(&mut self.vel_adv, order);
+        apply(&mut self.rho_kin, order);
     }
 
     /// A copy in creation (id) order, for comparisons and output (the ids need not be

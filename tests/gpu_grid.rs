@@ -434,6 +434,8 @@ fn density_matches_cpu_on_kodaka() {
             // A transport velocity of its own (the water's continuity is written on it).
             st.vel_adv[i] = st.vel[i] * 0.6 + Vec2::new(r.next() - 0.5, r.next() - 0.5) * 0.01;
             st.rho[i] *= 1.0 + 0.01 * (r.next() - 0.5);
+            // Loosened soil: a porosity of its own (the water's transport reads it).
+            st.rho_kin[i] = st.rho[i] * (1.0 - 0.2 * r.next());
         }
         st.pressure[i] = if st.kind[i] == 1 {
             0.0

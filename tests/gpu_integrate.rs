@@ -156,11 +156,13 @@ fn read_state(ctx: &GpuContext, rb: &mut Readback, g: &GpuParticles, like: &Stat
     let (d, q) = (&ctx.device, &ctx.queue);
     let n = like.len();
     let vu: Vec<[f32; 4]> = rb.read(d, q, &g.vel, n);
+    let rr: Vec<[f32; 2]> = rb.read(d, q, &g.rho, n);
     State {
         pos: rb.read(d, q, &g.pos, n),
         vel: vu.iter().map(|r| Vec2::new(r[0], r[1])).collect(),
         vel_adv: vu.iter().map(|r| Vec2::new(r[2], r[3])).collect(),
-        rho: rb.read(d, q, &g.rho, n),
+        rho: rr.iter().map(|r| r[0]).collect(),
+        rho_kin: rr.iter().map(|r| r[1]).collect(),
         stress: rb.read(d, q, &g.stress, n),
         pressure: rb.read(d, q, &g.pressure, n),
         kind: rb.read(d, q, &g.kind, n),
@@ -384,6 +386,14 @@ fn integrate_parity(
                 ids,
                 1e-5,
             );
+            check_close(
+                &format!("{label} rho_kin {name}"),
+                &got.rho_kin,
+                &cpu.rho_kin,
+                idx,
+                ids,
+                1e-5,
+            );
             if name == "water" {
                 // Tait: p = B ((rho/rho0)^7 - 1). A shader's pow is exp2(7 log2(x)), and the
                 // Vulkan precision rules allow log2 an absolute error of 2^-21 on [0.5, 2]
@@ -457,6 +467,12 @@ fn integrate_parity(
         check_bits(&format!("{label} vel fixed"), &got.vel, &st.vel, &fixed);
         check_bits(&format!("{label} rho fixed"), &got.rho, &st.rho, &fixed);
         check_bits(
+            &format!("{label} rho_kin fixed"),
+            &got.rho_kin,
+            &st.rho_kin,
+            &fixed,
+        );
+        check_bits(
             &format!("{label} pressure fixed"),
             &got.pressure,
             &st.pressure,
@@ -474,6 +490,7 @@ fn integrate_parity(
         check_bits(&format!("{label} pos"), &got.pos, &st.pos, &all);
         check_bits(&format!("{label} vel"), &got.vel, &st.vel, &all);
         check_bits(&format!("{label} rho"), &got.rho, &st.rho, &all);
+        check_bits(&format!("{label} rho_kin"), &got.rho_kin, &st.rho_kin, &all);
         check_bits(
             &format!("{label} pressure"),
             &got.pressure,

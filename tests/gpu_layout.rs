@@ -52,7 +52,8 @@ fn params_rust() -> Vec<(String, u32)> {
         h, support, alpha_d, dx, grid_x0, grid_y0, cell_size, grid_nx, grid_ny, n_particles,
         gravity, cfl, rho0_w, tait_b, tait_gamma, c_w, mu_w, alpha_w, beta_w, mass_w, delta_w,
         rho0_s, bulk_k, shear_g, c_s, mc_alpha3, mc_kc, p_apex, rho_apex_s, alpha_s, beta_s,
-        mass_s, soil_weight, drag_w, drag_s, buoyancy_fraction, porosity, tank_w, tank_h,
+        mass_s, soil_weight, drag_w, drag_s, buoyancy_fraction, porosity, coupling,
+        permeability_law, kc_scale, tank_w, tank_h,
         inflow_x0, inflow_level0, inflow_rate, inflow_max, inflow_cols, outflow_x0,
         outflow_x1, outflow_y0, outflow_y1, erosion_gradient, rho_contact_s, filter_every)
 }

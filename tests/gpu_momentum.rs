@@ -246,6 +246,10 @@ fn disturb(p: &Params, st: &mut State, seed: u64, move_it: bool) {
             st.pos[i] += Vec2::new(r.sym(), r.sym()) * (0.2 * p.dx);
             st.rho[i] *= 1.0 + 0.01 * r.sym();
         }
+        if is_porous(k) {
+            // Loosened up to 20 % past the density: each soil particle a porosity of its own.
+            st.rho_kin[i] = st.rho[i] * (1.0 - 0.2 * r.next());
+        }
         st.pressure[i] = if is_porous(k) {
             hooke_pressure(st.rho[i], p)
         } else {
@@ -388,6 +392,10 @@ fn momentum_matches_cpu_on_kodaka() {
     g.build(&st.pos, &st.kind, &p);
     st.permute(&g.cell_order());
     momentum_parity(&ctx, &p, &st, "kodaka disturbed, reordered");
+    // Kozeny-Carman: the drag of each soil particle from its own porosity.
+    let mut kc = p;
+    kc.permeability_law = seepsph::physics::PERMEABILITY_KOZENY_CARMAN;
+    momentum_parity(&ctx, &kc, &st, "kodaka disturbed, Kozeny-Carman");
 }
 
 #[test]
@@ -403,6 +411,10 @@ fn momentum_matches_cpu_on_quicksand_with_held_soil() {
     disturb(&p, &mut st, 23, true);
     assert_all_branches(&p, &st, "quicksand disturbed");
     momentum_parity(&ctx, &p, &st, "quicksand disturbed");
+    // The paper's coupling: the skeleton's drag share n_a / n_i and the whole gradient.
+    let mut paper = p;
+    paper.coupling = seepsph::physics::COUPLING_PAPER;
+    momentum_parity(&ctx, &paper, &st, "quicksand disturbed, paper coupling");
 }
 
 #[test]

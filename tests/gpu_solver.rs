@@ -145,6 +145,7 @@ fn one_step(name: &str) {
     check_field(name, "pos", &v2(&g.pos), &v2(&c.pos), &c, 0.0);
     check_field(name, "vel", &v2(&g.vel), &v2(&c.vel), &c, dv);
     check_field(name, "rho", &s1(&g.rho), &s1(&c.rho), &c, 0.0);
+    check_field(name, "rho_kin", &s1(&g.rho_kin), &s1(&c.rho_kin), &c, 0.0);
     check_field(name, "pressure", &s1(&g.pressure), &s1(&c.pressure), &c, dp);
     check_field(name, "stress", &g.stress, &c.stress, &c, 0.0);
 }
@@ -286,6 +287,7 @@ fn soil_filter_matches_cpu() {
         check_field(&name, "pos", &v2(&g.pos), &v2(&c.pos), &c, 0.0);
         check_field(&name, "vel", &v2(&g.vel), &v2(&c.vel), &c, 0.0);
         check_field(&name, "rho", &s1(&g.rho), &s1(&c.rho), &c, 0.0);
+        check_field(&name, "rho_kin", &s1(&g.rho_kin), &s1(&c.rho_kin), &c, 0.0);
         check_field(
             &name,
             "pressure",
@@ -304,6 +306,7 @@ fn soil_filter_matches_cpu() {
     let (c, g) = (cpu.state().by_id(), gpu.state().by_id());
     let name = "column_collapse, filter every 2, steps 7-16 in one batch";
     check_field(name, "rho", &s1(&g.rho), &s1(&c.rho), &c, 0.0);
+    check_field(name, "rho_kin", &s1(&g.rho_kin), &s1(&c.rho_kin), &c, 0.0);
     check_field(
         name,
         "pressure",

@@ -351,6 +351,7 @@ fn vtu_read_back_by_meshio_and_by_our_reader() {
             water_density: 1000.0,
             gravity: 9.81,
             porosity: 0.35,
+            soil_density: 1540.0,
         },
     };
     write_vtu(&path, &st, &meta).unwrap();

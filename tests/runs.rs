@@ -112,15 +112,51 @@ t_end = 0.3
 /// hydrostatic mirror, docs/model.md "Known limitations").
 #[test]
 fn water_crosses_a_soil_layer_at_darcys_flux() {
-    use seepsph::validate::darcy::head_gradient;
     let text = std::fs::read_to_string("cases/darcy_column.toml").unwrap();
-    let (c, mut solver) = solver_for(&text);
+    let (c, solver) = solver_for(&text);
+    let k = c.soil.as_ref().unwrap().permeability;
+    darcy_flux_check(&c, solver, k);
+}
+
+/// The porosity follows the skeleton (`physics::skeleton_porosity`): the same layer
+/// loosened to n = 0.45 through its kinematic density passes Darcy's flux for the
+/// permeability of that porosity, k0 (n^3/(1-n)^2)/(n0^3/(1-n0)^2) = 2.97 k0 with
+/// Kozeny-Carman, and k0 with a constant k. Fails if the drag or the water's volume fraction
+/// keep the case's porosity (the flux would be k0 i for Kozeny-Carman, or 0.35/0.45 k0 i at
+/// constant k if only the drag followed).
+#[test]
+fn a_loosened_layer_passes_the_flux_of_its_porosity() {
+    let (n0, n) = (0.35f64, 0.45f64);
+    let g = |n: f64| n.powi(3) / (1.0 - n).powi(2);
+    for (law, ratio) in [("kozeny_carman", g(n) / g(n0)), ("constant", 1.0)] {
+        let text = std::fs::read_to_string("cases/darcy_column.toml")
+            .unwrap()
+            .replace(
+                "porosity = 0.35",
+                &format!("porosity = 0.35\npermeability_law = \"{law}\""),
+            );
+        let (c, mut solver) = solver_for(&text);
+        let st = &mut solver.state;
+        let rho_k = (solver.params.rho0_s as f64 * (1.0 - n) / (1.0 - n0)) as f32;
+        for i in 0..st.len() {
+            if st.kind[i] == seepsph::physics::KIND_GRID {
+                st.rho_kin[i] = rho_k;
+            }
+        }
+        let k = c.soil.as_ref().unwrap().permeability * ratio;
+        darcy_flux_check(&c, solver, k);
+    }
+}
+
+/// Run `solver` (a darcy_column) for 0.3 s and check the flux crossing the layer's interior
+/// against k i.
+fn darcy_flux_check(c: &case::CaseFile, mut solver: CpuSolver, k: f64) {
+    use seepsph::validate::darcy::head_gradient;
     while solver.time < 0.3 {
         solver.step(1.0).unwrap();
     }
     let st = &solver.state;
     let (dx, rho_w) = (c.resolution.dx as f32, 1000.0f32);
-    let k = c.soil.as_ref().unwrap().permeability;
     // Σ V (-u_y) / (width × height) over the water of a box of the interior columns.
     let flux = |y0: f32, y1: f32| -> f64 {
         let (x0, x1) = (3.0 * dx, 0.1 - 3.0 * dx);

@@ -38,7 +38,9 @@ fn state() -> State {
             st.pos[k] += Vec2::new(1e-3, -2e-3);
         }
     }
+    // Loosened by 10 % (its kinematic density): its porosity follows the skeleton.
     st.push(Vec2::new(2.0, 2.0), KIND_SOIL, 1540.0, [0.0; 4]);
+    *st.rho_kin.last_mut().unwrap() = 0.9 * 1540.0;
     st.push(Vec2::new(3.0, 3.0), KIND_IDLE, RHO, [0.0; 4]);
     st
 }
@@ -49,6 +51,7 @@ fn consts() -> FieldConsts {
         water_density: RHO as f64,
         gravity: G as f64,
         porosity: 0.35,
+        soil_density: 1540.0,
     }
 }
 
@@ -95,10 +98,11 @@ fn stress_porosity_displacement_and_strain_of_the_soil() {
     let dry = st.len() - 2;
     for i in 0..st.len() - 1 {
         if i == dry {
-            assert_eq!(f.porosity[i], 0.35);
+            // 1 - n = (1 - n0) rho_kin / rho0_s.
+            assert!((f.porosity[i] - (1.0 - 0.65 * 0.9)).abs() < 1e-6);
             assert_eq!(f.effective_stress[i], [0.0; 6]);
         } else if st.kind[i] == KIND_SOIL {
-            assert_eq!(f.porosity[i], 0.35);
+            assert!((f.porosity[i] - 0.35).abs() < 1e-6, "{}", f.porosity[i]);
             assert_eq!(
                 f.effective_stress[i],
                 [10.0 - 500.0, -4.0 - 500.0, -6.0 - 500.0, 3.0, 0.0, 0.0]
@@ -123,12 +127,12 @@ fn stress_porosity_displacement_and_strain_of_the_soil() {
         // Away from the blocks' open edges (the two lattices end differently there).
         let interior = x > 4.0 * DX && x < 36.0 * DX;
         if y < 10.0 * DX && y > 4.0 * DX && interior {
-            assert_eq!(n, 0.35, "at y = {y}");
+            assert!((n - 0.35).abs() < 1e-6, "{n} at y = {y}");
             inside += 1;
         } else if y > 18.0 * DX {
             assert_eq!(n, 1.0, "at y = {y}");
             above += 1;
-        } else if y > 10.0 * DX && interior && n > 0.35 && n < 1.0 {
+        } else if y > 10.0 * DX && interior && n > 0.35 + 1e-6 && n < 1.0 {
             between += 1;
         }
     }

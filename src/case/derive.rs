@@ -3,7 +3,10 @@
 //! `physics`; this is where a case's values meet them.
 
 use super::{BulkModulus, CaseFile};
-use crate::physics::{drucker_prager_plane_strain, GridSpec, Params};
+use crate::physics::{
+    drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER,
+    PERMEABILITY_CONSTANT, PERMEABILITY_KOZENY_CARMAN,
+};
 use bytemuck::Zeroable;
 
 /// The derived constants of a case in f64, for reports (`seepsph check`, summary.json).
@@ -196,6 +199,13 @@ impl Params {
             p.beta_s = s.beta as f32;
             p.filter_every = s.filter_every;
             p.porosity = s.porosity as f32;
+            let r = s.porosity / (1.0 - s.porosity);
+            p.kc_scale = (r * r) as f32;
+            p.permeability_law = if s.permeability_law == "kozeny_carman" {
+                PERMEABILITY_KOZENY_CARMAN
+            } else {
+                PERMEABILITY_CONSTANT
+            };
             p.soil_weight = d.submerged_unit_weight as f32;
             if case.water.is_some() {
                 let drag_w = s.porosity * rho_w * case.gravity / s.permeability;
@@ -203,6 +213,11 @@ impl Params {
                 p.drag_w = drag_w as f32;
                 p.drag_s = if paper { drag_w } else { s.porosity * drag_w } as f32;
                 p.buoyancy_fraction = if paper { 1.0 } else { 1.0 - s.porosity } as f32;
+                p.coupling = if paper {
+                    COUPLING_PAPER
+                } else {
+                    COUPLING_MIXTURE
+                };
             }
             if let (Some(e), true) = (&case.erosion, case.water.is_some()) {
                 p.erosion_gradient = e.critical_gradient.unwrap_or(d.critical_gradient) as f32;

@@ -185,6 +185,10 @@ pub struct Soil {
     /// Coupling form: "mixture" (default) or "paper"; see docs/model.md.
     #[serde(default = "default_coupling")]
     pub coupling: String,
+    /// How k follows the porosity: "constant" or "kozeny_carman" (k0 (n^3/(1-n)^2) /
+    /// (n0^3/(1-n0)^2)), default "constant"; see docs/model.md.
+    #[serde(default = "default_permeability_law")]
+    pub permeability_law: String,
     /// Rectangles filled with soil; derived from `[sheet_pile_problem]` when the case has one.
     #[serde(default)]
     pub regions: Vec<Region>,
@@ -381,6 +385,9 @@ fn default_soil_beta() -> f64 {
 }
 fn default_coupling() -> String {
     "mixture".into()
+}
+fn default_permeability_law() -> String {
+    "constant".into()
 }
 fn default_output_interval() -> f64 {
     0.01

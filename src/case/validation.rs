@@ -260,6 +260,13 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
                 "must be \"mixture\" or \"paper\"",
             ));
         }
+        if s.permeability_law != "constant" && s.permeability_law != "kozeny_carman" {
+            return Err(bad(
+                "soil.permeability_law",
+                format!("\"{}\"", s.permeability_law),
+                "must be \"constant\" or \"kozeny_carman\"",
+            ));
+        }
         check_regions("soil.regions", &s.regions, &case.tank, res.dx)?;
         if let Some(w) = &case.water {
             // The grain density (1-n) rho_grain = density must exceed the water it displaces

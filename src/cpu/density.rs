@@ -12,14 +12,15 @@
 //! - Pore pressure at a soil particle: the Shepard average of the pressure of the water
 //!   particles around it; the soil momentum takes the pore-pressure gradient in difference
 //!   form from it (zeroth-order consistent).
-//! - Transport at a water particle ([n, v_s, f], `solver::transport`): the porosity and the
-//!   skeleton's velocity there, from the soil's and the water's cover of its support.
+//! - Transport at a water particle ([n, v_s, f/n̄], `solver::transport`): the porosity and
+//!   the skeleton's velocity there, from the soil's and the water's cover of its support and
+//!   the soil particles' porosity (`physics::skeleton_porosity` of their `rho_kin`).
 
 use super::Rates;
 use crate::physics::{
     is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    Params, KIND_WATER,
+    skeleton_porosity, Params, KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::water_transport;
@@ -60,7 +61,8 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
     let mut l = [0.0f32; 4];
     let mut pw_sum = 0.0f32;
     let mut w_sum = 0.0f32;
-    let (mut soil_cover, mut soil_vel, mut water_cover) = (0.0f32, Vec2::ZERO, 0.0f32);
+    let (mut soil_cover, mut soil_vel, mut soil_solid) = (0.0f32, Vec2::ZERO, 0.0f32);
+    let mut water_cover = 0.0f32;
     grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, d, r2| {
         let kj = st.kind[j];
         let same = if water {
@@ -96,6 +98,7 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
             let w = wendland_w(r2, p) * (p.dx * p.dx);
             soil_cover += w;
             soil_vel += st.vel[j] * w;
+            soil_solid += w * (1.0 - skeleton_porosity(st.rho_kin[j], p));
         } else if !water && kj == KIND_WATER {
             let w = wendland_w(r2, p) * (p.mass_w / st.rho[j]);
             pw_sum += w * st.pressure[j];
@@ -103,7 +106,7 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
         }
     });
     if water {
-        let t = water_transport(soil_cover, soil_vel, water_cover, p);
+        let t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
         return (drho, l, 0.0, t);
     }
     let pore = if w_sum > 0.0 { pw_sum / w_sum } else { 0.0 };

@@ -1,5 +1,6 @@
 //! Soil filter (the GPU's filter.wgsl does the same): every `filter_every` steps, at the start
-//! of a step, each soil particle's density and deviatoric stress are replaced by their
+//! of a step, each soil particle's density, kinematic density and deviatoric stress are
+//! replaced by their
 //! moving-least-squares fit (linear) over the soil skeleton around it (`average`; the
 //! Shepard average sum_j phi_j V_j W_ij / sum_j V_j W_ij where the neighbourhood is too thin
 //! for a linear fit), V_j = m_s / rho_j, j soil (i included); then the Hooke pressure
@@ -52,11 +53,13 @@ pub fn mls_beta(a: [f32; 6]) -> [f32; 3] {
 /// free surface or a wall, where the Shepard average (the zeroth-order fit) would pull the
 /// geostatic stress of the top layer towards the deeper soil's.
 #[inline]
-fn average(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4]) {
+fn average(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, f32, [f32; 4]) {
     // Moment matrix A (upper triangle) and the sums V W p_j phi_j, p = (1, px, py), for
-    // phi = rho ([p component]) and the four stress components ([p component][stress]).
+    // phi = rho and rho_kin ([p component]) and the four stress components ([p component]
+    // [stress]).
     let mut a = [0.0f32; 6];
     let mut f_rho = [0.0f32; 3];
+    let mut f_rk = [0.0f32; 3];
     let mut f_s = [[0.0f32; 4]; 3];
     let inv_h = 1.0 / p.h;
     grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, d, r2| {
@@ -69,9 +72,10 @@ fn average(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4]) {
             a[3] += w * px * px;
             a[4] += w * px * py;
             a[5] += w * py * py;
-            let (rj, sj) = (st.rho[j], st.stress[j]);
+            let (rj, rkj, sj) = (st.rho[j], st.rho_kin[j], st.stress[j]);
             for (k, wk) in [w, w * px, w * py].into_iter().enumerate() {
                 f_rho[k] += wk * rj;
+                f_rk[k] += wk * rkj;
                 for c in 0..4 {
                     f_s[k][c] += wk * sj[c];
                 }
@@ -81,20 +85,22 @@ fn average(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4]) {
     // i itself is among its neighbours, so a[0] > 0.
     let b = mls_beta(a);
     let rho_f = b[0] * f_rho[0] + b[1] * f_rho[1] + b[2] * f_rho[2];
+    let rk_f = b[0] * f_rk[0] + b[1] * f_rk[1] + b[2] * f_rk[2];
     let s_f = [0, 1, 2, 3].map(|c| b[0] * f_s[0][c] + b[1] * f_s[1][c] + b[2] * f_s[2][c]);
-    (rho_f, s_f)
+    (rho_f, rk_f, s_f)
 }
 
 /// Filter the soil of `st` in place; `grid` must be built on `st`'s positions.
 pub fn soil_filter(st: &mut State, grid: &Grid, p: &Params) {
-    let filtered: Vec<Option<(f32, [f32; 4])>> = (0..st.len())
+    let filtered: Vec<Option<(f32, f32, [f32; 4])>> = (0..st.len())
         .into_par_iter()
         .map(|i| (st.kind[i] == KIND_SOIL).then(|| average(i, st, grid, p)))
         .collect();
     for (i, f) in filtered.into_iter().enumerate() {
-        if let Some((rho, s)) = f {
+        if let Some((rho, rho_k, s)) = f {
             let pr = hooke_pressure(rho, p);
             st.rho[i] = rho;
+            st.rho_kin[i] = rho_k;
             st.pressure[i] = pr;
             st.stress[i] = mohr_coulomb_return(s, pr, p);
         }

@@ -75,6 +75,7 @@ pub fn spawn_write(st: &mut State, p: &Params, f: &InflowState) {
         st.pos[i] = x;
         st.vel[i] = Vec2::ZERO;
         st.rho[i] = p.rho0_w;
+        st.rho_kin[i] = p.rho0_w;
         st.pressure[i] = 0.0;
         st.stress[i] = [0.0; 4];
         st.kind[i] = KIND_WATER;

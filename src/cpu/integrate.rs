@@ -7,7 +7,8 @@
 //! for phi in (v, rho, S); u is the velocity a particle moves with: v, or for water its
 //! transport velocity from the stage's n and v_s (`solver::transport`), stored as `vel_adv`.
 //! After each stage the EOS gives the pressures (32, 35) and the soil stress is returned to
-//! the Mohr-Coulomb cap. Walls, pile and held soil do not move
+//! the Mohr-Coulomb cap. The kinematic density `rho_kin` takes the same rate as rho and
+//! neither cap below (the porosity follows it, `physics::skeleton_porosity`). Walls, pile and held soil do not move
 //! and carry no state of their own (see momentum.rs: they mirror the particle they meet).
 
 use super::Rates;
@@ -25,9 +26,10 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
         .zip(out.vel.par_iter_mut())
         .zip(out.vel_adv.par_iter_mut())
         .zip(out.rho.par_iter_mut())
+        .zip(out.rho_kin.par_iter_mut())
         .zip(out.stress.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((((x, v), u), rho), s))| {
+        .for_each(|(i, (((((x, v), u), rho), rho_k), s))| {
             let k = n.kind[i];
             if !is_mobile(k) {
                 return;
@@ -43,6 +45,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                     *v = n.vel[i] + a * half;
                     *x = n.pos[i] + n.vel_adv[i] * half;
                     *rho = n.rho[i] + half * r.drho[i];
+                    *rho_k = n.rho_kin[i] + half * r.drho[i];
                     for c in 0..4 {
                         s[c] = sn[c] + half * ds[c];
                     }
@@ -52,6 +55,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                     *x = n.pos[i] + transport_velocity(v_half, t) * dt;
                     *v = n.vel[i] + a * dt;
                     *rho = n.rho[i] + dt * r.drho[i];
+                    *rho_k = n.rho_kin[i] + dt * r.drho[i];
                     for c in 0..4 {
                         s[c] = sn[c] + dt * ds[c];
                     }

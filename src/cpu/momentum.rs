@@ -2,17 +2,18 @@
 //!
 //! Water a:  dv/dt = - sum_b m_b (P_a/rho_a^2 + P_b/rho_b^2 + Pi_ab) grad W_ab      (14, 28)
 //!                   + sum_b m_b (tau_a/rho_a^2 + tau_b/rho_b^2) . grad W_ab       (14, 15)
-//!                   - s_a (drag_w / rho_a) sum_i V_i (v_a - v_i) W_ai + g             (25, 27)
+//!                   - (s_a / rho_a) sum_i D_i V_i (v_a - v_i) W_ai + g                (25, 27)
 //! Soil i:   dv/dt =   sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad W_ij
 //!                   - (f_b / rho_i) sum_a V_a (p_a - pbar_i) grad W_ia                (26)
-//!                   + (drag_s / rho_i) sum_a s_a (n_a/n) V_a (v_a - v_i) W_ia + g     (25, 26)
+//!                   + (D_i / rho_i) sum_a s_a m_a V_a (v_a - v_i) W_ia + g            (25, 26)
 //! with sigma = -P I + S for soil (18), b over water + walls, j over soil + walls, a over
-//! water (+ walls for the pore pressure). drag_w = n gamma_w / k is the paper's
-//! f/(v_w - v_s) of eq. 25; in the "mixture" coupling the skeleton receives drag_s = n drag_w
-//! (R = n^2 gamma_w (v_w - v_s)/k) and the fraction f_b = 1 - n of the pore-pressure
-//! gradient; the "paper" coupling uses drag_s = drag_w and f_b = 1 (see docs/model.md).
-//! s_a = `solver::transport::drag_scale` (1 inside the soil) and n_a the water's porosity:
-//! the skeleton receives the opposite of the water's drag on its water mass n_a m.
+//! water (+ walls for the pore pressure). D_i = n_i gamma_w / k(n_i) is the paper's
+//! f/(v_w - v_s) of eq. 25 at soil particle i's own porosity (`physics::drag_coefficient`,
+//! `skeleton_porosity`); s_a = `solver::transport::drag_scale` (1 inside the soil). In the
+//! "mixture" coupling the skeleton receives the opposite of the water's drag on its water
+//! mass, m_a = n_a (R = n^2 gamma_w (v_w - v_s)/k inside), and the share f_b = 1 - n_i of
+//! the pore-pressure gradient; the "paper" coupling uses m_a = n_a/n_i and f_b = 1
+//! (`physics::soil_drag_share`, `buoyancy_share`; docs/model.md).
 //!
 //! The soil pass also gives the upward local hydraulic gradient on each soil-phase particle,
 //! i_up = (n / k) [sum_a V_a (v_a - v_i) W_ia]_y (Darcy: n (v_w - v_s) = k i), which the
@@ -29,9 +30,9 @@
 
 use super::Rates;
 use crate::physics::{
-    is_boundary, is_porous, is_soil_phase, is_soil_wall,
+    buoyancy_share, drag_coefficient, is_boundary, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    Params, KIND_WATER,
+    skeleton_porosity, soil_drag_share, Params, KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::drag_scale;
@@ -108,11 +109,13 @@ fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
             let txy = tau_i[2] * ir2 + tau_j[2] * jr2;
             a += p.mass_w * (Vec2::new(txx * g.x + txy * g.y, txy * g.x + tyy * g.y) - iso * g);
         } else if is_porous(kj) {
+            // eq. 25 with soil particle j's own n/k (its porosity follows its skeleton).
+            let d_j = drag_coefficient(skeleton_porosity(st.rho_kin[j], p), p);
             let vol = p.mass_s / st.rho[j];
-            drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p));
+            drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p) * d_j);
         }
     });
-    a - drag * (p.drag_w * drag_scale(r.transport[i], p) / rho_i)
+    a - drag * (drag_scale(r.transport[i]) / rho_i)
 }
 
 /// Acceleration of soil-phase particle i (gravity not included) and the upward local
@@ -127,6 +130,8 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
     // Effective stress of i, sigma = -P I + S (eq. 18), as (xx, yy, xy).
     let sig_i = [s_i[0] - p_i, s_i[1] - p_i, s_i[2]];
     let pbar = r.pore_p[i];
+    let n_i = skeleton_porosity(st.rho_kin[i], p);
+    let d_i = drag_coefficient(n_i, p);
     let wall_limit = -p.p_apex;
     let mut a = Vec2::ZERO;
     let mut pore = Vec2::ZERO;
@@ -168,19 +173,20 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
             let vol = p.mass_w / st.rho[j];
             pore += g * (vol * (st.pressure[j] - pbar));
             // Equal and opposite to the water's drag on its water mass n_a m (a's drag
-            // scaled by `drag_scale`, its mass by n_a/n).
+            // scaled by `drag_scale`; `soil_drag_share`).
             let t = r.transport[j];
-            let s_a = drag_scale(t, p) * (t[0] / p.porosity);
+            let s_a = drag_scale(t) * soil_drag_share(t[0], n_i, p);
             drag += (st.vel[j] - vi) * (vol * wendland_w(r2, p) * s_a);
         } else if is_boundary(kj) {
             // The pore pressure continued hydrostatically into the wall.
             pore += g * (p.mass_w * p.gravity * d.y);
         }
     });
-    // n / k = drag_w / gamma_w.
-    let i_up = drag.y * (p.drag_w / (p.rho0_w * p.gravity));
+    // Darcy: i = (n/k)(v - v_s) = d_i (v - v_s) / gamma_w, and the drag sum is n times the
+    // relative velocity inside the soil (soil_drag_share with the water's mass).
+    let i_up = drag.y / soil_drag_share(n_i, n_i, p) * (d_i / (p.rho0_w * p.gravity));
     (
-        a + drag * (p.drag_s / rho_i) - pore * (p.buoyancy_fraction / rho_i),
+        a + drag * (d_i / rho_i) - pore * (buoyancy_share(n_i, p) / rho_i),
         i_up,
     )
 }

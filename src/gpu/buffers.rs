@@ -14,6 +14,8 @@ pub struct GpuParticles {
     /// Velocity and transport velocity (v.x, v.y, u.x, u.y) as vec4<f32>: the passes that
     /// read one read the other too (`state::State::vel_adv`).
     pub vel: wgpu::Buffer,
+    /// Density and kinematic density (rho, rho_kin) as vec2<f32>: the gathers that read
+    /// a soil neighbour's density read its porosity too (`state::State::rho_kin`).
     pub rho: wgpu::Buffer,
     pub pressure: wgpu::Buffer,
     /// Deviatoric stress (sxx, syy, sxy, szz) as vec4<f32>.
@@ -35,7 +37,7 @@ impl GpuParticles {
             params: uniform_init(device, "params", p),
             pos: storage_init(device, "pos", &st.pos),
             vel: storage_init(device, "vel", &pack_velocities(st)),
-            rho: storage_init(device, "rho", &st.rho),
+            rho: storage_init(device, "rho", &pack_densities(st)),
             pressure: storage_init(device, "pressure", &st.pressure),
             stress: storage_init(device, "stress", &st.stress),
             kind: storage_init(device, "kind", &st.kind),
@@ -54,6 +56,15 @@ pub fn pack_velocities(st: &State) -> Vec<[f32; 4]> {
         .iter()
         .zip(&st.vel_adv)
         .map(|(v, u)| [v.x, v.y, u.x, u.y])
+        .collect()
+}
+
+/// The GPU's `rho` records of a state: (rho, rho_kin) per particle.
+pub fn pack_densities(st: &State) -> Vec<[f32; 2]> {
+    st.rho
+        .iter()
+        .zip(&st.rho_kin)
+        .map(|(&r, &k)| [r, k])
         .collect()
 }
 

@@ -7,7 +7,7 @@
 //! | 8 | magic `SEEPCKPT` |
 //! | 4 | format version (`VERSION`) |
 //! | 8 | body length L |
-//! | L | body: run spec (JSON), frame cursor (JSON), backend, time (f64 bits), step, particle arrays in solver order (pos, vel, rho, stress, pressure, kind, id, pos0, vel_adv), the backend's clock bytes, solver counters (u32), the run loop's cursor |
+//! | L | body: run spec (JSON), frame cursor (JSON), backend, time (f64 bits), step, particle arrays in solver order (pos, vel, rho, stress, pressure, kind, id, pos0, vel_adv, rho_kin), the backend's clock bytes, solver counters (u32), the run loop's cursor |
 //! | 4 | CRC-32 (crc32fast) of everything before it |
 //!
 //! Floating-point values are stored as their bits, so a restored run continues bit for bit.
@@ -20,7 +20,7 @@ use glam::Vec2;
 use std::path::{Path, PathBuf};
 
 pub const MAGIC: &[u8; 8] = b"SEEPCKPT";
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Checkpoints kept in a run folder (the newest ones).
 pub const KEEP: usize = 2;
 /// Default wall-clock interval between checkpoints, s (`run --checkpoint-every`).
@@ -158,6 +158,7 @@ impl Checkpoint {
         w.pod(&st.id);
         w.pod::<Vec2>(&st.pos0);
         w.pod::<Vec2>(&st.vel_adv);
+        w.pod(&st.rho_kin);
         w.bytes(&s.clock);
         w.pod(&s.counters);
         let c = &self.cursor;
@@ -227,6 +228,7 @@ impl Checkpoint {
             id: r.pod(n)?,
             pos0: r.pod(n)?,
             vel_adv: r.pod(n)?,
+            rho_kin: r.pod(n)?,
         };
         let clock = r.bytes()?.to_vec();
         let cb = r.bytes()?;

@@ -17,8 +17,10 @@ pub struct FieldConsts {
     /// Water density [kg/m^3] and gravity [m/s^2], for the head y + p / (rho_w g).
     pub water_density: f64,
     pub gravity: f64,
-    /// The soil's porosity n.
+    /// The soil's porosity n0 at its density of zero effective stress `soil_density`
+    /// [kg/m^3] (`physics::skeleton_porosity`).
     pub porosity: f64,
+    pub soil_density: f64,
 }
 
 impl FieldConsts {
@@ -29,6 +31,7 @@ impl FieldConsts {
             water_density: f64::NAN,
             gravity: f64::NAN,
             porosity: f64::NAN,
+            soil_density: f64::NAN,
         }
     }
 
@@ -38,6 +41,7 @@ impl FieldConsts {
             water_density: case.water.as_ref().map_or(f64::NAN, |w| w.density),
             gravity: case.gravity,
             porosity: case.soil.as_ref().map_or(f64::NAN, |s| s.porosity),
+            soil_density: case.soil.as_ref().map_or(f64::NAN, |s| s.density),
         }
     }
 }
@@ -58,16 +62,25 @@ pub struct Fields {
     pub shear_strain: Vec<f32>,
 }
 
+impl FieldConsts {
+    /// `physics::skeleton_porosity` from the constants (no `Params` in an output file).
+    fn skeleton_porosity(&self, rho_kin: f32) -> f32 {
+        let n0 = self.porosity as f32;
+        (1.0 - (1.0 - n0) * (rho_kin / self.soil_density as f32))
+            .clamp(crate::physics::POROSITY_MIN, 1.0)
+    }
+}
+
 /// Every derived field of `st`.
 pub fn fields(st: &State, dx: f64, c: &FieldConsts) -> Fields {
     let n = st.len();
     let nan = f32::NAN;
     let water = KindGrid::new(st, 2.0 * c.h as f32, |k| k == KIND_WATER);
     let soil = KindGrid::new(st, 2.0 * c.h as f32, is_porous);
-    let porosity = (0..n)
+    let porosity: Vec<f32> = (0..n)
         .map(|i| {
             if is_porous(st.kind[i]) {
-                c.porosity as f32
+                c.skeleton_porosity(st.rho_kin[i])
             } else {
                 nan
             }
@@ -77,7 +90,7 @@ pub fn fields(st: &State, dx: f64, c: &FieldConsts) -> Fields {
         .into_par_iter()
         .map(|i| match st.kind[i] {
             KIND_WATER if c.porosity.is_finite() => {
-                water_porosity_at(st, i, &water, &soil, c.h as f32, c)
+                water_porosity_at(st, i, &water, &soil, &porosity, c)
             }
             _ => nan,
         })
@@ -128,26 +141,31 @@ pub fn fields(st: &State, dx: f64, c: &FieldConsts) -> Fields {
 
 /// The porosity the water particle i sees (`solver::transport`): the share of its water's
 /// support that the soil covers, c = Σ_soil dx² W / Σ_water V W with V = m/ρ = dx² ρw/ρ (the
-/// kernel's factor cancels), n = 1 - (1 - n_soil) min(c / FULL_COVER, 1).
+/// kernel's factor cancels), n = 1 - (1 - n̄) min(c / FULL_COVER, 1), n̄ the soil's
+/// porosity there (the Shepard mean of its solids' fraction).
 fn water_porosity_at(
     st: &State,
     i: usize,
     water: &KindGrid,
     soil: &KindGrid,
-    h: f32,
+    porosity: &[f32],
     c: &FieldConsts,
 ) -> f32 {
-    let rho_w = c.water_density as f32;
+    let (h, rho_w) = (c.h as f32, c.water_density as f32);
     let sw: f32 = water
         .near(st, i, h)
         .map(|(j, w)| w * rho_w / st.rho[j])
         .sum();
-    let ss: f32 = soil.near(st, i, h).map(|(_, w)| w).sum();
+    let (mut ss, mut solid) = (0.0f32, 0.0f32);
+    for (j, w) in soil.near(st, i, h) {
+        ss += w;
+        solid += w * (1.0 - porosity[j]);
+    }
     use crate::solver::transport::{porosity_of_cover, FULL_COVER};
     if ss <= 0.0 {
         return 1.0;
     }
-    porosity_of_cover((ss / (sw * FULL_COVER)).min(1.0), c.porosity as f32)
+    porosity_of_cover((ss / (sw * FULL_COVER)).min(1.0), 1.0 - solid / ss)
 }
 
 /// The particles of some kinds (water; or the porous soil) in cells of the kernel's support

@@ -115,6 +115,7 @@ pub fn write_vtu(path: &Path, st: &State, meta: &VtuMeta) -> std::io::Result<()>
         ("transport_velocity", Data::F32(vec3(&st.vel_adv), 3)),
         ("pressure", Data::F32(st.pressure.clone(), 1)),
         ("density", Data::F32(st.rho.clone(), 1)),
+        ("kinematic_density", Data::F32(st.rho_kin.clone(), 1)),
         ("stress_xx", comp(0)),
         ("stress_yy", comp(1)),
         ("stress_xy", comp(2)),
@@ -197,6 +198,7 @@ pub fn write_vtu(path: &Path, st: &State, meta: &VtuMeta) -> std::io::Result<()>
         ("water_density", c.water_density),
         ("gravity", c.gravity),
         ("porosity", c.porosity),
+        ("soil_density", c.soil_density),
     ] {
         if !v.is_finite() {
             continue;
@@ -280,6 +282,7 @@ pub fn read_vtu(path: &Path) -> std::io::Result<(State, VtuMeta)> {
                 "water_density" => meta.consts.water_density = v,
                 "gravity" => meta.consts.gravity = v,
                 "porosity" => meta.consts.porosity = v,
+                "soil_density" => meta.consts.soil_density = v,
                 _ => {}
             }
             continue;
@@ -358,6 +361,10 @@ pub fn read_vtu(path: &Path) -> std::io::Result<(State, VtuMeta)> {
         // Written since the water moves with the mixture's volume flux; older files: the
         // velocity (what the particles moved with then).
         vel_adv: v2(get("transport_velocity", 3).or_else(|_| get("velocity", 3))?),
+        // Written since the porosity follows the skeleton; older files: the density.
+        rho_kin: get("kinematic_density", 1)
+            .or_else(|_| get("density", 1))?
+            .clone(),
     };
     Ok((st, meta))
 }

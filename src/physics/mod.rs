@@ -103,10 +103,21 @@ pub struct Params {
     pub soil_weight: f32,
     // Coupling (25-30): drag coefficients [kg/(m^3 s)] on water (R/n) and on soil (R), and
     // the fraction of the pore-pressure gradient the skeleton carries.
+    // drag_w = n0 gamma_w / k0 and drag_s are the coefficients at the case's porosity n0,
+    // for the time-step limit (`solver::limits`); the passes take each soil particle's own
+    // from its porosity (`drag_coefficient`). buoyancy_fraction is the reference 1 - n0 (1
+    // in the paper's coupling) for the initial stresses.
     pub drag_w: f32,
     pub drag_s: f32,
     pub buoyancy_fraction: f32,
+    /// The case's porosity n0, at the soil's density at zero effective stress rho0_s.
     pub porosity: f32,
+    /// `COUPLING_MIXTURE` or `COUPLING_PAPER` (docs/model.md).
+    pub coupling: u32,
+    /// `PERMEABILITY_CONSTANT` or `PERMEABILITY_KOZENY_CARMAN` (`drag_coefficient`).
+    pub permeability_law: u32,
+    /// (n0 / (1 - n0))^2, the Kozeny-Carman factor at the reference porosity.
+    pub kc_scale: f32,
     // Tank interior, for the "particle left the tank" check.
     pub tank_w: f32,
     pub tank_h: f32,
@@ -129,6 +140,64 @@ pub struct Params {
     pub rho_contact_s: f32,
     /// Steps between soil filters (cpu::filter, a linear MLS fit of density and stress), 0 = off.
     pub filter_every: u32,
+}
+
+/// `Params::coupling`: the skeleton takes the drag on the water's mass n m and the share
+/// 1 - n of the pore-pressure gradient (mixture theory), or the paper's eqs. 25-26 as
+/// printed (the drag per unit volume and the whole gradient).
+pub const COUPLING_MIXTURE: u32 = 0;
+pub const COUPLING_PAPER: u32 = 1;
+/// `Params::permeability_law`: k fixed at the case's value, or k = k0 (n^3/(1-n)^2) /
+/// (n0^3/(1-n0)^2) (Kozeny-Carman).
+pub const PERMEABILITY_CONSTANT: u32 = 0;
+pub const PERMEABILITY_KOZENY_CARMAN: u32 = 1;
+/// The least porosity `skeleton_porosity` gives: the drag's n/k(n) is finite.
+pub const POROSITY_MIN: f32 = 0.01;
+
+/// Porosity of a soil particle from its kinematic density rho_k (its density from
+/// continuity without the tension cap, `State::rho_kin`): the solids' volume fraction
+/// follows the skeleton's volume, 1 - n = (1 - n0) rho_k / rho0_s, n0 being the case's
+/// porosity at the density of zero effective stress. Kept in [POROSITY_MIN, 1].
+#[inline]
+pub fn skeleton_porosity(rho_kin: f32, p: &Params) -> f32 {
+    (1.0 - (1.0 - p.porosity) * (rho_kin / p.rho0_s)).clamp(POROSITY_MIN, 1.0)
+}
+
+/// Drag coefficient n gamma_w / k(n) [kg/(m^3 s)] of soil of porosity n (eq. 25's
+/// f / (v_w - v_s), with drag_w its value at n0): n/n0 drag_w for a constant k; with
+/// Kozeny-Carman k(n) = k0 (n^3/(1-n)^2)/(n0^3/(1-n0)^2), so n/k(n) = (n0/k0) (n0/(1-n0))^2
+/// ((1-n)/n)^2, which vanishes as the grains disperse (n -> 1).
+#[inline]
+pub fn drag_coefficient(n: f32, p: &Params) -> f32 {
+    if p.permeability_law == PERMEABILITY_KOZENY_CARMAN {
+        let r = (1.0 - n) / n;
+        p.drag_w * p.kc_scale * r * r
+    } else {
+        p.drag_w * (n / p.porosity)
+    }
+}
+
+/// The share of the drag of water a (porosity n_a) that soil particle i (porosity n_i)
+/// receives per unit of the water's pair drag on its pore velocity: the water's mass n_a m in
+/// the mixture coupling; n_a / n_i in the paper's (the drag per unit volume of soil).
+#[inline]
+pub fn soil_drag_share(n_a: f32, n_i: f32, p: &Params) -> f32 {
+    if p.coupling == COUPLING_PAPER {
+        n_a / n_i
+    } else {
+        n_a
+    }
+}
+
+/// The share of the pore-pressure gradient the skeleton of porosity n carries (eq. 26): its
+/// solids' 1 - n in the mixture coupling, all of it in the paper's.
+#[inline]
+pub fn buoyancy_share(n: f32, p: &Params) -> f32 {
+    if p.coupling == COUPLING_PAPER {
+        1.0
+    } else {
+        1.0 - n
+    }
 }
 
 /// Drucker-Prager constants matched to Mohr-Coulomb in plane strain (Bui et al. 2008):

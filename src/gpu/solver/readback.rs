@@ -147,7 +147,9 @@ impl GpuSolver {
         let vu: Vec<[f32; 4]> = self.read_field(|s| &s.vel)?;
         self.host.vel = vu.iter().map(|r| glam::Vec2::new(r[0], r[1])).collect();
         self.host.vel_adv = vu.iter().map(|r| glam::Vec2::new(r[2], r[3])).collect();
-        self.host.rho = self.read_field(|s| &s.rho)?;
+        let rr: Vec<[f32; 2]> = self.read_field(|s| &s.rho)?;
+        self.host.rho = rr.iter().map(|r| r[0]).collect();
+        self.host.rho_kin = rr.iter().map(|r| r[1]).collect();
         self.host.pressure = self.read_field(|s| &s.pressure)?;
         self.host.stress = self.read_field(|s| &s.stress)?;
         // Kinds change only through the inflow/outflow and the erosion law.
@@ -181,7 +183,8 @@ impl GpuSolver {
             q.write_buffer(&set.pos, 0, bytemuck::cast_slice(&state.pos));
             let vu = crate::gpu::buffers::pack_velocities(state);
             q.write_buffer(&set.vel, 0, bytemuck::cast_slice(&vu));
-            q.write_buffer(&set.rho, 0, bytemuck::cast_slice(&state.rho));
+            let rr = crate::gpu::buffers::pack_densities(state);
+            q.write_buffer(&set.rho, 0, bytemuck::cast_slice(&rr));
             q.write_buffer(&set.pressure, 0, bytemuck::cast_slice(&state.pressure));
             q.write_buffer(&set.stress, 0, bytemuck::cast_slice(&state.stress));
             q.write_buffer(&set.kind, 0, bytemuck::cast_slice(&state.kind));
