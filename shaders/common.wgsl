@@ -59,6 +59,10 @@ struct Params {
     rho_contact_s: f32,
     // Steps between soil filters (filter.wgsl, a linear MLS fit of density and stress), 0 = off.
     filter_every: u32,
+    load_acc: f32,
+    load_y0: f32,
+    load_x0: f32,
+    load_x1: f32,
 }
 
 // Particle kinds (src/physics/mod.rs).

@@ -240,7 +240,9 @@ fn momentum(
     if ki == KIND_WATER {
         a = fence2(water_acc(i)) + gvec;
     } else if is_soil_phase(ki) {
-        a = fence2(soil_acc(i)) + gvec;
+        // The surface load on the soil's top row (physics::load_acceleration).
+        let load = vec2<f32>(0.0, -load_acceleration(ki, pos[i], params));
+        a = fence2(fence2(soil_acc(i)) + gvec) + load;
     }
     if !is_soil_phase(ki) {
         seep_out[i] = 0.0;

@@ -70,3 +70,11 @@ fn buoyancy_share(n: f32, p: Params) -> f32 {
     }
     return 1.0 - n;
 }
+
+// The surface load's acceleration (physics::load_acceleration).
+fn load_acceleration(k: u32, x: vec2<f32>, p: Params) -> f32 {
+    if p.load_acc > 0.0 && k == KIND_SOIL && x.y >= p.load_y0 && x.x >= p.load_x0 && x.x < p.load_x1 {
+        return p.load_acc;
+    }
+    return 0.0;
+}

@@ -25,10 +25,12 @@ pub struct State {
     /// which the drag and the momentum act. Equal to `vel` in free water and for every other
     /// kind.
     pub vel_adv: Vec<Vec2>,
-    /// Kinematic density: `rho` integrated from the same continuity rate without the
-    /// tension cap and the sediment's no-tension floor, so it follows the skeleton's volume
-    /// when the soil loosens past the apex; the soil's porosity follows from it
-    /// (`physics::skeleton_porosity`). Equal to `rho` for water; not integrated for walls.
+    /// Kinematic density: rho0_s for soil as the case places it (`case::geometry`), then
+    /// integrated with the continuity rate of `rho` but neither the tension cap nor the
+    /// sediment's no-tension floor, so rho_kin / rho0_s = V0 / V follows the skeleton's
+    /// volume also where the soil loosens past the apex; the soil's porosity follows from
+    /// it (`physics::skeleton_porosity`). Equal to `rho` for water; not integrated for
+    /// walls and held soil.
     pub rho_kin: Vec<f32>,
 }
 

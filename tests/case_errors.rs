@@ -580,6 +580,35 @@ fn integers_are_accepted_where_floats_are_expected() {
         "\"full\"",
         "must be \"mixture\" or \"paper\"",
     );
+    assert_valid(&set("soil.permeability_law", "\"kozeny_carman\""));
+    assert_bad(
+        &set("soil.permeability_law", "\"carman\""),
+        "soil.permeability_law",
+        "\"carman\"",
+        "must be \"constant\" or \"kozeny_carman\"",
+    );
+}
+
+#[test]
+fn a_surface_load_is_checked() {
+    assert_valid(&set("load.pressure", "150.0"));
+    for bad in ["0.0", "-5.0"] {
+        assert_bad(
+            &set("load.pressure", bad),
+            "load.pressure",
+            bad.trim_end_matches(".0"),
+            "must be a finite number > 0",
+        );
+    }
+    let mut t = base();
+    set_in(&mut t, "load.pressure", "150.0");
+    set_in(&mut t, "load.x", "[0.5, 0.4]");
+    assert_bad(
+        &render(&t),
+        "load.x",
+        "[0.5, 0.4]",
+        "must lie in [0, tank.width",
+    );
 }
 
 // =============================================================================================

@@ -107,3 +107,26 @@ fn check_semantics() {
     let c = Check::new("x", 2.0, 1.6, ErrorKind::Ratio, None, "m");
     assert!((c.error - 1.25).abs() < 1e-12 && c.pass.is_none());
 }
+
+/// Terzaghi's series against its textbook values (B = 1: U(0.05) = 0.2523, U(0.2) = 0.5041,
+/// U(0.5) = 0.7640; u/q = 1 inside at T_v -> 0, 0 at the drained top) and the compressible
+/// fluid's load share B at t = 0.
+#[test]
+fn consolidation_series() {
+    use seepsph::validate::consolidation::{excess_pressure, settlement_ratio};
+    for (t, u) in [(0.05, 0.2523), (0.2, 0.5041), (0.5, 0.7640)] {
+        let got = settlement_ratio(t, 1.0);
+        assert!((got - u).abs() < 5e-4, "U({t}) = {got}, textbook {u}");
+    }
+    assert!((excess_pressure(0.5, 1e-6, 1.0) - 1.0).abs() < 1e-2);
+    assert!(excess_pressure(0.0, 0.2, 1.0).abs() < 1e-12);
+    assert!((excess_pressure(0.5, 1e-6, 0.95) - 0.95).abs() < 1e-2);
+    assert!((settlement_ratio(0.0, 0.95) - 0.05).abs() < 2e-3);
+    assert!(excess_pressure(1.0, 3.0, 1.0) < 1e-2);
+    // The midplane at T_v = 0.2 (a tabulated isochrone: 0.5 z/H from the top, about 0.47 q...)
+    // is checked against the series' own first term instead: 4/pi sin(pi/4) e^(-pi^2/4 0.2).
+    let first = 4.0 / std::f64::consts::PI
+        * (std::f64::consts::PI / 4.0).sin()
+        * (-std::f64::consts::PI.powi(2) / 4.0 * 0.2).exp();
+    assert!((excess_pressure(0.5, 0.2, 1.0) - first).abs() < 0.01);
+}

@@ -223,6 +223,10 @@ pub fn build_particles(case: &CaseFile, p: &Params) -> State {
                 let rho = soil_density_for(mean, p);
                 let kind = if r.held { KIND_GRID } else { KIND_SOIL };
                 st.push(Vec2::new(x as f32, y as f32), kind, rho, dev);
+                // The case's porosity is that of the soil as placed: the kinematic density
+                // starts at rho0_s whatever the geostatic compression, so that it measures
+                // the skeleton's volume change from here (`physics::skeleton_porosity`).
+                *st.rho_kin.last_mut().unwrap() = p.rho0_s;
             });
         }
     }

@@ -1,11 +1,12 @@
 //! Case files: loading and parsing (here), the TOML schema (`schema`), command-line
 //! overrides (`overrides`), the queries the solver setup asks of a case (`queries`), field
 //! validation with errors that name the field, the bad value and the allowed range
-//! (`validation`, `validation_flow`, `validation_pile`), the derived constants (`derive`)
-//! and the particles (`geometry`).
+//! (`validation`, `validation_flow`, `validation_pile`), the derived constants (`derive`),
+//! the particles (`geometry`) and the surface load (`load`).
 
 pub mod derive;
 pub mod geometry;
+pub mod load;
 mod overrides;
 pub mod problem;
 mod queries;

@@ -26,6 +26,8 @@ pub struct CaseFile {
     pub sheet_pile_problem: Option<SheetPileProblem>,
     pub failure: Option<Failure>,
     pub erosion: Option<Erosion>,
+    /// A surface load on the soil (`case::load`).
+    pub load: Option<super::load::Load>,
     pub run: Run,
     #[serde(default)]
     pub diagnostics: Diagnostics,
@@ -74,7 +76,9 @@ fn pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
         .map_err(|_| serde::de::Error::invalid_length(v.len(), &"an array of exactly 2 numbers"))
 }
 
-fn opt_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+pub(super) fn opt_pair<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<[f64; 2]>, D::Error> {
     pair(d).map(Some)
 }
 

@@ -299,6 +299,7 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
     }
     validate_sheet_pile(case)?;
     validate_inflow_outflow(case)?;
+    super::load::check(case)?;
     let run = &case.run;
     positive("run.t_end", run.t_end)?;
     positive("run.output_interval", run.output_interval)?;

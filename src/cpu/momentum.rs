@@ -32,7 +32,7 @@ use super::Rates;
 use crate::physics::{
     buoyancy_share, drag_coefficient, is_boundary, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    skeleton_porosity, soil_drag_share, Params, KIND_WATER,
+    load_acceleration, skeleton_porosity, soil_drag_share, Params, KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::drag_scale;
@@ -203,7 +203,8 @@ pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
                 KIND_WATER => (water_acc(i, st, grid, p, r) + gvec, 0.0),
                 k if is_soil_phase(k) => {
                     let (a, s) = soil_acc(i, st, grid, p, r);
-                    (a + gvec, s)
+                    let load = Vec2::new(0.0, -load_acceleration(k, st.pos[i], p));
+                    (a + gvec + load, s)
                 }
                 _ => (Vec2::ZERO, 0.0),
             };

@@ -140,6 +140,24 @@ pub struct Params {
     pub rho_contact_s: f32,
     /// Steps between soil filters (cpu::filter, a linear MLS fit of density and stress), 0 = off.
     pub filter_every: u32,
+    // Surface load (`case::load`): soil particles at or above load_y0 with x in
+    // [load_x0, load_x1) are accelerated by load_acc = q / (rho_s dx) in -y (0 = no load).
+    pub load_acc: f32,
+    pub load_y0: f32,
+    pub load_x0: f32,
+    pub load_x1: f32,
+}
+
+/// The surface load's acceleration on a particle of kind k at x (`case::load`): the soil's
+/// top row under the loaded span.
+#[inline]
+pub fn load_acceleration(k: u32, x: glam::Vec2, p: &Params) -> f32 {
+    if p.load_acc > 0.0 && k == KIND_SOIL && x.y >= p.load_y0 && x.x >= p.load_x0 && x.x < p.load_x1
+    {
+        p.load_acc
+    } else {
+        0.0
+    }
 }
 
 /// `Params::coupling`: the skeleton takes the drag on the water's mass n m and the share
@@ -154,10 +172,11 @@ pub const PERMEABILITY_KOZENY_CARMAN: u32 = 1;
 /// The least porosity `skeleton_porosity` gives: the drag's n/k(n) is finite.
 pub const POROSITY_MIN: f32 = 0.01;
 
-/// Porosity of a soil particle from its kinematic density rho_k (its density from
-/// continuity without the tension cap, `State::rho_kin`): the solids' volume fraction
-/// follows the skeleton's volume, 1 - n = (1 - n0) rho_k / rho0_s, n0 being the case's
-/// porosity at the density of zero effective stress. Kept in [POROSITY_MIN, 1].
+/// Porosity of a soil particle from its kinematic density rho_k (`State::rho_kin`: rho0_s
+/// as the case places the soil, then the continuity rate without the tension cap, so
+/// rho_k / rho0_s = V0 / V of the skeleton): the solids' volume fraction follows the
+/// skeleton's volume, 1 - n = (1 - n0) rho_k / rho0_s, n0 being the case's porosity. Kept
+/// in [POROSITY_MIN, 1].
 #[inline]
 pub fn skeleton_porosity(rho_kin: f32, p: &Params) -> f32 {
     (1.0 - (1.0 - p.porosity) * (rho_kin / p.rho0_s)).clamp(POROSITY_MIN, 1.0)

@@ -32,6 +32,7 @@ pub fn setup(case: &CaseFile) -> Setup {
         );
     }
     params.n_particles = state.len() as u32;
+    crate::case::load::apply(case, &state, &mut params);
     Setup {
         params,
         state,

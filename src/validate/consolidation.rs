@@ -1,0 +1,226 @@
+//! Terzaghi's 1D consolidation (`cases/consolidation.toml`): a saturated column of height H
+//! on an impermeable floor, drained at its top, loaded at t = 0 by a surface pressure q on
+//! its skeleton (`case::load`). Checked at T_v = c_v t / H² = 0.05, 0.2 and 0.5, c_v =
+//! k E_oed / γw from the case's own parameters (E_oed = K + 4G/3):
+//! - the excess pore pressure against depth, the mean over bins of H/10 of the water in the
+//!   interior columns (three spacings from each wall) less the same bin's mean at t = 0,
+//!   against the series: the largest difference ≤ 10 % of q;
+//! - the settlement, the mean sinking of the top row of soil in the interior columns, within
+//!   10 % of the series at each T_v.
+//!
+//! The pore water is compressible: the water's storage in this model is 1/K_w (it stands for
+//! a volume of mixture, `solver::transport`), so the load goes to the water in the share
+//! B = K_w / (K_w + E_oed) at once and the pressure diffuses with c_v' = B c_v. The reference
+//! is Terzaghi's series for that fluid (for B = 1 it is the textbook solution):
+//!   u / q = B Σ_m (2/M) sin(M z/H) exp(−M² B T_v),  M = π (2m + 1) / 2, z from the top,
+//!   s / s_∞ = 1 − B Σ_m (2/M²) exp(−M² B T_v),      s_∞ = q H / E_oed.
+//! The case chooses its moduli so that B ≥ 0.95 (the check fails below).
+
+use super::plot::{Plot, Style};
+use super::{CaseOutcome, Check, Ctx, ErrorKind};
+use crate::physics::{KIND_SOIL, KIND_WATER};
+use crate::state::State;
+
+pub const FILE: &str = "cases/consolidation.toml";
+/// Profiles: the largest |u − u_ref| as a share of q; settlement: relative.
+pub const TOLERANCE: f64 = 0.10;
+/// The time factors checked.
+pub const TIME_FACTORS: [f64; 3] = [0.05, 0.2, 0.5];
+/// Least B = K_w / (K_w + E_oed) the case may have.
+pub const MIN_B: f64 = 0.95;
+/// Depth bins of the profile.
+pub const BINS: usize = 10;
+
+/// Excess pore pressure u/q at depth ratio z/H (from the drained top) and time factor t_v
+/// for a load share b taken by the water at once (the series to 200 terms).
+pub fn excess_pressure(zr: f64, t_v: f64, b: f64) -> f64 {
+    (0..200)
+        .map(|m| {
+            let mm = std::f64::consts::PI * (2 * m + 1) as f64 / 2.0;
+            2.0 / mm * (mm * zr).sin() * (-mm * mm * b * t_v).exp()
+        })
+        .sum::<f64>()
+        * b
+}
+
+/// Settlement s / s_∞ at time factor t_v for load share b.
+pub fn settlement_ratio(t_v: f64, b: f64) -> f64 {
+    let tail: f64 = (0..200)
+        .map(|m| {
+            let mm = std::f64::consts::PI * (2 * m + 1) as f64 / 2.0;
+            2.0 / (mm * mm) * (-mm * mm * b * t_v).exp()
+        })
+        .sum();
+    1.0 - b * tail
+}
+
+/// Mean water pressure per depth bin of H/BINS over x in [x0, x1] (NaN for an empty bin).
+pub fn pressure_bins(st: &State, h: f64, x0: f64, x1: f64) -> Vec<f64> {
+    let mut sum = vec![0.0f64; BINS];
+    let mut n = vec![0usize; BINS];
+    for i in (0..st.len()).filter(|&i| st.kind[i] == KIND_WATER) {
+        let (x, y) = (st.pos[i].x as f64, st.pos[i].y as f64);
+        if x < x0 || x > x1 || !(0.0..h).contains(&y) {
+            continue;
+        }
+        let b = (((h - y) / h) * BINS as f64).floor() as usize;
+        let b = b.min(BINS - 1);
+        sum[b] += st.pressure[i] as f64;
+        n[b] += 1;
+    }
+    (0..BINS)
+        .map(|b| {
+            if n[b] > 0 {
+                sum[b] / n[b] as f64
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// Mean sinking of the soil whose initial position is in the top row (y0 ≥ h − dx) over
+/// x in [x0, x1].
+pub fn settlement(st: &State, h: f64, dx: f64, x0: f64, x1: f64) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for i in (0..st.len()).filter(|&i| st.kind[i] == KIND_SOIL) {
+        let p0 = st.pos0[i];
+        if (p0.y as f64) >= h - dx && (p0.x as f64) >= x0 && (p0.x as f64) <= x1 {
+            s += (p0.y - st.pos[i].y) as f64;
+            n += 1;
+        }
+    }
+    if n > 0 {
+        s / n as f64
+    } else {
+        f64::NAN
+    }
+}
+
+pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
+    let quick = ctx.quick();
+    // Quick: twice the spacing (20 particles over H); the same times and tolerances.
+    let case = ctx.load(FILE, |c| {
+        if quick {
+            c.resolution.dx *= 2.0;
+        }
+    })?;
+    let d = crate::case::Derived::from_case(&case);
+    let soil = case.soil.as_ref().ok_or("consolidation case has no soil")?;
+    let water = case
+        .water
+        .as_ref()
+        .ok_or("consolidation case has no water")?;
+    let q = case
+        .load
+        .as_ref()
+        .ok_or("consolidation case has no [load]")?
+        .pressure;
+    let h = soil
+        .regions
+        .iter()
+        .map(|r| r.y[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let dx = case.resolution.dx;
+    let e_oed = d.bulk_modulus + 4.0 / 3.0 * d.shear_modulus;
+    let k_w = water.density * d.c_water * d.c_water;
+    let b = k_w / (k_w + e_oed);
+    let gamma_w = water.density * case.gravity;
+    let c_v = soil.permeability * e_oed / gamma_w;
+    let s_inf = q * h / e_oed;
+    // The middle half of the width: the walls hold the soil beside them (no slip), which
+    // reaches about H into the column.
+    let (x0, x1) = (0.25 * case.tank.width, 0.75 * case.tank.width);
+    let times: Vec<f64> = TIME_FACTORS.iter().map(|t| t * h * h / c_v).collect();
+    if times[2] > case.run.t_end + 1e-9 {
+        return Err(format!(
+            "{FILE}: run.t_end = {} s ends before T_v = 0.5 ({:.3} s)",
+            case.run.t_end, times[2]
+        ));
+    }
+    let p0 = pressure_bins(&crate::sim::setup(&case).state, h, x0, x1);
+    let mut samples: Vec<(Vec<f64>, f64)> = Vec::new();
+    let (_res, _solver, info) = ctx.run_sampled(&case, FILE, "run", &times, &mut |_, st| {
+        samples.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
+    })?;
+    if samples.len() != TIME_FACTORS.len() {
+        return Err(format!(
+            "the run stopped before T_v = 0.5 ({} samples)",
+            samples.len()
+        ));
+    }
+    let mut plot = Plot::new(
+        &format!("Terzaghi consolidation, q = {q} Pa, B = {b:.3}, dx = {dx} m"),
+        "excess pore pressure u / q",
+        "depth below the drained top z / H",
+    );
+    let mut checks = vec![Check::new(
+        "water's load share B = K_w / (K_w + E_oed)",
+        b,
+        MIN_B,
+        ErrorKind::Absolute,
+        None,
+        "",
+    )];
+    // B below MIN_B fails: the series would be far from Terzaghi's incompressible one.
+    checks[0].pass = Some(b >= MIN_B);
+    for (k, (&t_v, (bins, s))) in TIME_FACTORS.iter().zip(&samples).enumerate() {
+        let mut worst = 0.0f64;
+        let mut pts = Vec::new();
+        for (j, (&p, &pz)) in bins.iter().zip(&p0).enumerate() {
+            let zr = (j as f64 + 0.5) / BINS as f64;
+            let u = (p - pz) / q;
+            // An empty bin (NaN) makes the measure NaN: it fails.
+            worst = if u.is_nan() {
+                f64::NAN
+            } else {
+                worst.max((u - excess_pressure(zr, t_v, b)).abs())
+            };
+            pts.push((u, zr));
+        }
+        let line: Vec<(f64, f64)> = (0..=50)
+            .map(|j| {
+                let zr = j as f64 / 50.0;
+                (excess_pressure(zr, t_v, b), zr)
+            })
+            .collect();
+        plot.add(&format!("SPH, T_v = {t_v}"), pts, Style::Points, k);
+        plot.add(&format!("Terzaghi, T_v = {t_v}"), line, Style::Line, k);
+        checks.push(Check::new(
+            format!("excess pore pressure at T_v = {t_v}: max |u − u_ref| / q"),
+            worst,
+            0.0,
+            ErrorKind::Norm,
+            Some(TOLERANCE),
+            "",
+        ));
+        checks.push(Check::new(
+            format!("settlement at T_v = {t_v} (s_∞ = {:.3} mm)", s_inf * 1e3),
+            s * 1e3,
+            settlement_ratio(t_v, b) * s_inf * 1e3,
+            ErrorKind::Relative,
+            Some(TOLERANCE),
+            "mm",
+        ));
+    }
+    // The load follows the top row by position (case::load): it must settle by < dx/2.
+    let last = samples.last().map_or(f64::NAN, |s| s.1);
+    checks.push(Check::new(
+        "settlement of the loaded row / (dx/2)",
+        last / (0.5 * dx),
+        0.0,
+        ErrorKind::Norm,
+        Some(1.0),
+        "",
+    ));
+    plot.legend_right = true;
+    Ok(CaseOutcome {
+        checks,
+        plot,
+        runs: vec![info],
+        notes: format!(
+            "c_v = k E_oed / γw = {c_v:.4e} m²/s (E_oed = {e_oed:.1} Pa, K_w = {k_w:.4e} Pa); T_v = 0.05, 0.2, 0.5 at t = {:.3}, {:.3}, {:.3} s",
+            times[0], times[1], times[2]
+        ),
+    })
+}
