@@ -56,8 +56,8 @@ pub fn settlement_ratio(t_v: f64, b: f64) -> f64 {
 
 /// Mean water pressure per depth bin of H/BINS over x in [x0, x1] (NaN for an empty bin).
 pub fn pressure_bins(st: &State, h: f64, x0: f64, x1: f64) -> Vec<f64> {
-    let mut sum = vec![0.0f64; BINS];
-    let mut n = vec![0usize; BINS];
+    let mut sum = [0.0f64; BINS];
+    let mut n = [0usize; BINS];
     for i in (0..st.len()).filter(|&i| st.kind[i] == KIND_WATER) {
         let (x, y) = (st.pos[i].x as f64, st.pos[i].y as f64);
         if x < x0 || x > x1 || !(0.0..h).contains(&y) {
