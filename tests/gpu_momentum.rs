@@ -396,6 +396,14 @@ fn momentum_matches_cpu_on_kodaka() {
     let mut kc = p;
     kc.permeability_law = seepsph::physics::PERMEABILITY_KOZENY_CARMAN;
     momentum_parity(&ctx, &kc, &st, "kodaka disturbed, Kozeny-Carman");
+    // A surface load on the soil above y = 0.14 m in x < 0.5 m (case::load).
+    let mut load = p;
+    (load.load_acc, load.load_y0, load.load_x0, load.load_x1) = (7.5, 0.14, 0.0, 0.5);
+    let loaded = (0..st.len())
+        .filter(|&i| seepsph::physics::load_acceleration(st.kind[i], st.pos[i], &load) > 0.0)
+        .count();
+    assert!(loaded > 10, "{loaded} loaded particles");
+    momentum_parity(&ctx, &load, &st, "kodaka disturbed, loaded");
 }
 
 #[test]

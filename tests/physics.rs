@@ -734,3 +734,39 @@ fn piping_probes_count_the_soil_carried_under_the_pile() {
     assert!(fr.mass_under_pile.is_nan() && fr.uplift_upstream.is_nan());
     assert!(sim::piping_summary(&fp, &[fr]).is_none());
 }
+
+/// `[load]` (case::load): the loaded particles are the soil's top row under the span and
+/// carry q times the span's width between them (force per unit depth), nothing else.
+#[test]
+fn a_surface_load_carries_q_over_its_span() {
+    use seepsph::physics::{load_acceleration, KIND_SOIL};
+    let text = std::fs::read_to_string("cases/consolidation.toml").unwrap();
+    let mut c = seepsph::case::parse(&text, "test").unwrap();
+    c.load.as_mut().unwrap().x = Some([0.05, 0.15]);
+    seepsph::case::validate(&c).unwrap();
+    let s = seepsph::sim::setup(&c);
+    let (p, st) = (s.params, &s.state);
+    let q = c.load.as_ref().unwrap().pressure;
+    let top = (0..st.len())
+        .filter(|&i| st.kind[i] == KIND_SOIL)
+        .map(|i| st.pos[i].y)
+        .fold(f32::MIN, f32::max);
+    let mut force = 0.0f64;
+    for i in 0..st.len() {
+        let a = load_acceleration(st.kind[i], st.pos[i], &p);
+        if a > 0.0 {
+            assert_eq!(st.kind[i], KIND_SOIL);
+            assert!(
+                (st.pos[i].y - top).abs() < 1e-6,
+                "a loaded particle below the top row"
+            );
+            assert!(st.pos[i].x >= 0.05 && st.pos[i].x < 0.15);
+            force += (a * p.mass_s) as f64;
+        }
+    }
+    assert!(
+        (force / (q * 0.1) - 1.0).abs() < 1e-4,
+        "force {force} N/m, q W = {}",
+        q * 0.1
+    );
+}

@@ -15,6 +15,12 @@
 //!   u / q = B Σ_m (2/M) sin(M z/H) exp(−M² B T_v),  M = π (2m + 1) / 2, z from the top,
 //!   s / s_∞ = 1 − B Σ_m (2/M²) exp(−M² B T_v),      s_∞ = q H / E_oed.
 //! The case chooses its moduli so that B ≥ 0.95 (the check fails below).
+//!
+//! The load is sudden and the model keeps the mixture's inertia, which Terzaghi's theory
+//! drops: the column rings in its first mode (period 4H / c_mix, c_mix = √((E_oed + K_w) /
+//! ρ_mix); about ±0.5 q in the pore pressure, slowly damped, measured). Both the measure and
+//! the series are therefore means over the same `WINDOW_PERIODS` periods centred on each T_v
+//! (`WINDOW_SAMPLES` states each): the quasi-static part, which the theory gives.
 
 use super::plot::{Plot, Style};
 use super::{CaseOutcome, Check, Ctx, ErrorKind};
@@ -30,6 +36,16 @@ pub const TIME_FACTORS: [f64; 3] = [0.05, 0.2, 0.5];
 pub const MIN_B: f64 = 0.95;
 /// Depth bins of the profile.
 pub const BINS: usize = 10;
+/// The averaging window around each T_v, in periods of the column's first mode.
+pub const WINDOW_PERIODS: f64 = 4.0;
+/// States sampled in each window.
+pub const WINDOW_SAMPLES: usize = 41;
+
+/// The mean of some numbers (NaN if there are none or one is NaN).
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    s / n as f64
+}
 
 /// Excess pore pressure u/q at depth ratio z/H (from the drained top) and time factor t_v
 /// for a load share b taken by the water at once (the series to 200 terms).
@@ -131,27 +147,48 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     // The middle half of the width: the walls hold the soil beside them (no slip), which
     // reaches about H into the column.
     let (x0, x1) = (0.25 * case.tank.width, 0.75 * case.tank.width);
-    let times: Vec<f64> = TIME_FACTORS.iter().map(|t| t * h * h / c_v).collect();
-    if times[2] > case.run.t_end + 1e-9 {
+    // The column's first mode and the windows around each T_v.
+    let rho_mix = soil.density + soil.porosity * water.density;
+    let period = 4.0 * h / ((e_oed + k_w) / rho_mix).sqrt();
+    let window = WINDOW_PERIODS * period;
+    let centres: Vec<f64> = TIME_FACTORS.iter().map(|t| t * h * h / c_v).collect();
+    let times: Vec<f64> = centres
+        .iter()
+        .flat_map(|&tc| {
+            (0..WINDOW_SAMPLES)
+                .map(move |j| tc + window * (j as f64 / (WINDOW_SAMPLES - 1) as f64 - 0.5))
+        })
+        .collect();
+    if times[0] <= 0.0 || centres[0] + 0.5 * window >= centres[1] - 0.5 * window {
         return Err(format!(
-            "{FILE}: run.t_end = {} s ends before T_v = 0.5 ({:.3} s)",
-            case.run.t_end, times[2]
+            "{FILE}: the averaging window ({window:.3} s) does not fit around the times of \
+             T_v = {TIME_FACTORS:?} ({centres:?} s): the consolidation is too fast for the \
+             column's period"
+        ));
+    }
+    let t_last = *times.last().unwrap();
+    if t_last > case.run.t_end + 1e-9 {
+        return Err(format!(
+            "{FILE}: run.t_end = {} s ends before the last window ({t_last:.3} s)",
+            case.run.t_end
         ));
     }
     let p0 = pressure_bins(&crate::sim::setup(&case).state, h, x0, x1);
-    let mut samples: Vec<(Vec<f64>, f64)> = Vec::new();
+    let mut raw: Vec<(Vec<f64>, f64)> = Vec::new();
     let (_res, _solver, info) = ctx.run_sampled(&case, FILE, "run", &times, &mut |_, st| {
-        samples.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
+        raw.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
     })?;
-    if samples.len() != TIME_FACTORS.len() {
+    if raw.len() != times.len() {
         return Err(format!(
-            "the run stopped before T_v = 0.5 ({} samples)",
-            samples.len()
+            "the run stopped before the last window ({} of {} samples)",
+            raw.len(),
+            times.len()
         ));
     }
+    let t_v_of = |t: f64| c_v * t / (h * h);
     let mut plot = Plot::new(
         &format!("Terzaghi consolidation, q = {q} Pa, B = {b:.3}, dx = {dx} m"),
-        "excess pore pressure u / q",
+        "excess pore pressure u / q (window mean)",
         "depth below the drained top z / H",
     );
     let mut checks = vec![Check::new(
@@ -164,24 +201,30 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     )];
     // B below MIN_B fails: the series would be far from Terzaghi's incompressible one.
     checks[0].pass = Some(b >= MIN_B);
-    for (k, (&t_v, (bins, s))) in TIME_FACTORS.iter().zip(&samples).enumerate() {
+    for (k, &t_v) in TIME_FACTORS.iter().enumerate() {
+        let w = &raw[k * WINDOW_SAMPLES..(k + 1) * WINDOW_SAMPLES];
+        let ts = &times[k * WINDOW_SAMPLES..(k + 1) * WINDOW_SAMPLES];
         let mut worst = 0.0f64;
         let mut pts = Vec::new();
-        for (j, (&p, &pz)) in bins.iter().zip(&p0).enumerate() {
+        for (j, &pz) in p0.iter().enumerate() {
             let zr = (j as f64 + 0.5) / BINS as f64;
-            let u = (p - pz) / q;
+            let u = (mean(w.iter().map(|r| r.0[j])) - pz) / q;
+            let u_ref = mean(ts.iter().map(|&t| excess_pressure(zr, t_v_of(t), b)));
             // An empty bin (NaN) makes the measure NaN: it fails.
             worst = if u.is_nan() {
                 f64::NAN
             } else {
-                worst.max((u - excess_pressure(zr, t_v, b)).abs())
+                worst.max((u - u_ref).abs())
             };
             pts.push((u, zr));
         }
         let line: Vec<(f64, f64)> = (0..=50)
             .map(|j| {
                 let zr = j as f64 / 50.0;
-                (excess_pressure(zr, t_v, b), zr)
+                (
+                    mean(ts.iter().map(|&t| excess_pressure(zr, t_v_of(t), b))),
+                    zr,
+                )
             })
             .collect();
         plot.add(&format!("SPH, T_v = {t_v}"), pts, Style::Points, k);
@@ -194,19 +237,20 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             Some(TOLERANCE),
             "",
         ));
+        let s_ref = mean(ts.iter().map(|&t| settlement_ratio(t_v_of(t), b))) * s_inf;
         checks.push(Check::new(
             format!("settlement at T_v = {t_v} (s_∞ = {:.3} mm)", s_inf * 1e3),
-            s * 1e3,
-            settlement_ratio(t_v, b) * s_inf * 1e3,
+            mean(w.iter().map(|r| r.1)) * 1e3,
+            s_ref * 1e3,
             ErrorKind::Relative,
             Some(TOLERANCE),
             "mm",
         ));
     }
     // The load follows the top row by position (case::load): it must settle by < dx/2.
-    let last = samples.last().map_or(f64::NAN, |s| s.1);
+    let last = raw.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
     checks.push(Check::new(
-        "settlement of the loaded row / (dx/2)",
+        "largest settlement of the loaded row / (dx/2)",
         last / (0.5 * dx),
         0.0,
         ErrorKind::Norm,
@@ -219,8 +263,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         plot,
         runs: vec![info],
         notes: format!(
-            "c_v = k E_oed / γw = {c_v:.4e} m²/s (E_oed = {e_oed:.1} Pa, K_w = {k_w:.4e} Pa); T_v = 0.05, 0.2, 0.5 at t = {:.3}, {:.3}, {:.3} s",
-            times[0], times[1], times[2]
+            "c_v = k E_oed / γw = {c_v:.4e} m²/s (E_oed = {e_oed:.1} Pa, K_w = {k_w:.4e} Pa); \
+             T_v = 0.05, 0.2, 0.5 at t = {:.3}, {:.3}, {:.3} s; means over {WINDOW_PERIODS} \
+             periods of {period:.4} s ({WINDOW_SAMPLES} states) around each",
+            centres[0], centres[1], centres[2]
         ),
     })
 }
