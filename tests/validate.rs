@@ -115,13 +115,15 @@ fn check_semantics() {
 fn consolidation_series() {
     use seepsph::validate::consolidation::{excess_pressure, settlement_ratio};
     for (t, u) in [(0.05, 0.2523), (0.2, 0.5041), (0.5, 0.7640)] {
-        let got = settlement_ratio(t, 1.0);
+        let got = settlement_ratio(0.0, t, 1.0);
         assert!((got - u).abs() < 5e-4, "U({t}) = {got}, textbook {u}");
     }
     assert!((excess_pressure(0.5, 1e-6, 1.0) - 1.0).abs() < 1e-2);
     assert!(excess_pressure(0.0, 0.2, 1.0).abs() < 1e-12);
     assert!((excess_pressure(0.5, 1e-6, 0.95) - 0.95).abs() < 1e-2);
-    assert!((settlement_ratio(0.0, 0.95) - 0.05).abs() < 2e-3);
+    assert!((settlement_ratio(0.0, 0.0, 0.95) - 0.05).abs() < 2e-3);
+    // Drained at the end: the point at depth z0 sinks by the compression below it, 1 - z0/H.
+    assert!((settlement_ratio(0.3, 10.0, 1.0) - 0.7).abs() < 1e-6);
     assert!(excess_pressure(1.0, 3.0, 1.0) < 1e-2);
     // The midplane at T_v = 0.2 (a tabulated isochrone: 0.5 z/H from the top, about 0.47 q...)
     // is checked against the series' own first term instead: 4/pi sin(pi/4) e^(-pi^2/4 0.2).

@@ -148,7 +148,7 @@ pub struct RunArgs {
 #[derive(clap::Args, Clone)]
 pub struct ValidateArgs {
     /// Case name or `all` (hydrostatic, dam_break, column_collapse, darcy,
-    /// quick_condition, sheet_pile).
+    /// quick_condition, sheet_pile; consolidation runs only by name).
     #[arg(default_value = "all", num_args = 1..)]
     pub names: Vec<String>,
     /// Solver backend.

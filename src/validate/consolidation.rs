@@ -13,7 +13,8 @@
 //! B = K_w / (K_w + E_oed) at once and the pressure diffuses with c_v' = B c_v. The reference
 //! is Terzaghi's series for that fluid (for B = 1 it is the textbook solution):
 //!   u / q = B Σ_m (2/M) sin(M z/H) exp(−M² B T_v),  M = π (2m + 1) / 2, z from the top,
-//!   s / s_∞ = 1 − B Σ_m (2/M²) exp(−M² B T_v),      s_∞ = q H / E_oed.
+//!   s / s_∞ = 1 − B Σ_m (2/M²) exp(−M² B T_v),      s_∞ = q H / E_oed
+//! at the surface (the top row, dx/2 below it, is compared with the series at its depth).
 //! The case chooses its moduli so that B ≥ 0.95 (the check fails below).
 //!
 //! The load is sudden and the model keeps the mixture's inertia, which Terzaghi's theory
@@ -59,15 +60,17 @@ pub fn excess_pressure(zr: f64, t_v: f64, b: f64) -> f64 {
         * b
 }
 
-/// Settlement s / s_∞ at time factor t_v for load share b.
-pub fn settlement_ratio(t_v: f64, b: f64) -> f64 {
+/// Settlement s / s_∞ of the soil at depth ratio zr0 below the top (the sinking of a point
+/// there: the compression of the soil under it, ∫ (q − u) dz / E_oed from zr0 H to H) at
+/// time factor t_v for load share b; zr0 = 0 is the surface.
+pub fn settlement_ratio(zr0: f64, t_v: f64, b: f64) -> f64 {
     let tail: f64 = (0..200)
         .map(|m| {
             let mm = std::f64::consts::PI * (2 * m + 1) as f64 / 2.0;
-            2.0 / (mm * mm) * (-mm * mm * b * t_v).exp()
+            2.0 / (mm * mm) * (-mm * mm * b * t_v).exp() * (mm * zr0).cos()
         })
         .sum();
-    1.0 - b * tail
+    (1.0 - zr0) - b * tail
 }
 
 /// Mean water pressure per depth bin of H/BINS over x in [x0, x1] (NaN for an empty bin).
@@ -237,7 +240,9 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             Some(TOLERANCE),
             "",
         ));
-        let s_ref = mean(ts.iter().map(|&t| settlement_ratio(t_v_of(t), b))) * s_inf;
+        // The top row's centre is dx/2 below the surface.
+        let zr0 = 0.5 * dx / h;
+        let s_ref = mean(ts.iter().map(|&t| settlement_ratio(zr0, t_v_of(t), b))) * s_inf;
         checks.push(Check::new(
             format!("settlement at T_v = {t_v} (s_∞ = {:.3} mm)", s_inf * 1e3),
             mean(w.iter().map(|r| r.1)) * 1e3,
