@@ -63,6 +63,7 @@ struct Params {
     load_y0: f32,
     load_x0: f32,
     load_x1: f32,
+    soil_walls: u32,
 }
 
 // Particle kinds (src/physics/mod.rs).

@@ -84,7 +84,11 @@ fn density_strain_rate(
                 let f = wendland_grad_factor(r2, params);
                 let g = d * f;
                 let vuj = vel[j];
-                let dv = vuj.xy - vi;
+                var vj = vuj.xy;
+                if !water && !same {
+                    vj = soil_wall_velocity(kj, xi - d, vi, params);
+                }
+                let dv = vj - vi;
                 // eq. 13 with v_i - v_j = -dv, on the velocities the particles move with (the
                 // transport velocity for water; walls do not move).
                 var du = dv;

@@ -187,7 +187,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
                     sig_j = vec3<f32>(
                         min(sig_i.x, wall_limit),
                         min(sig_i.y - p.soil_weight * d.y, wall_limit),
-                        sig_i.z,
+                        sig_i.z * soil_wall_shear_sign(kj, p),
                     );
                 }
                 let jr2 = 1.0 / (rho_j * rho_j);

@@ -78,3 +78,30 @@ fn load_acceleration(k: u32, x: vec2<f32>, p: Params) -> f32 {
     }
     return 0.0;
 }
+
+// The wall's velocity in a soil particle's strain rate (physics::soil_wall_velocity): at rest,
+// or with free slip at the tank's walls the soil's own less its part along the inward normal.
+fn soil_wall_velocity(kj: u32, xj: vec2<f32>, vi: vec2<f32>, p: Params) -> vec2<f32> {
+    if p.soil_walls != 1u || kj != KIND_WALL {
+        return vec2<f32>(0.0);
+    }
+    var nx = 0.0;
+    if xj.x < 0.0 {
+        nx = 1.0;
+    } else if xj.x > p.tank_w {
+        nx = -1.0;
+    }
+    let ny = select(0.0, 1.0, xj.y < 0.0);
+    let n0 = vec2<f32>(nx, ny);
+    let len = sqrt(n0.x * n0.x + n0.y * n0.y);
+    if len == 0.0 {
+        return vec2<f32>(0.0);
+    }
+    let n = n0 / len;
+    return vi - n * (vi.x * n.x + vi.y * n.y);
+}
+
+// The sign of the shear stress a wall mirrors (physics::soil_wall_shear_sign).
+fn soil_wall_shear_sign(kj: u32, p: Params) -> f32 {
+    return select(1.0, -1.0, p.soil_walls == 1u && kj == KIND_WALL);
+}

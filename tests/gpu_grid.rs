@@ -454,6 +454,22 @@ fn density_matches_cpu_on_kodaka() {
         st.pos[i] = st.pos[i - 1];
     }
     density_parity(&ctx, &p, &st, "kodaka disturbed");
+    // Free-slip tank walls (soil.walls): the walls' velocity in the soil's strain rate.
+    let mut fs = p;
+    fs.soil_walls = seepsph::physics::SOIL_WALLS_FREE_SLIP;
+    let (mut a, mut b) = (Rates::new(st.len()), Rates::new(st.len()));
+    let mut g = Grid::default();
+    g.build(&st.pos, &st.kind, &p);
+    density_strain_rate(&st, &g, &p, &mut a);
+    density_strain_rate(&st, &g, &fs, &mut b);
+    let changed = (0..st.len())
+        .filter(|&i| a.grad_v[i] != b.grad_v[i])
+        .count();
+    assert!(
+        changed > 50,
+        "free slip changed the strain rate of {changed} particles only"
+    );
+    density_parity(&ctx, &fs, &st, "kodaka disturbed, free-slip walls");
 }
 
 #[test]

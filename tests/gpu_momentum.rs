@@ -404,6 +404,16 @@ fn momentum_matches_cpu_on_kodaka() {
         .count();
     assert!(loaded > 10, "{loaded} loaded particles");
     momentum_parity(&ctx, &load, &st, "kodaka disturbed, loaded");
+    // Free-slip tank walls (soil.walls): the walls mirror the soil's shear reversed.
+    let mut fs = p;
+    fs.soil_walls = seepsph::physics::SOIL_WALLS_FREE_SLIP;
+    let a = momentum_parity(&ctx, &p, &st, "kodaka disturbed (again)");
+    let b = momentum_parity(&ctx, &fs, &st, "kodaka disturbed, free-slip walls");
+    let changed = (0..st.len()).filter(|&i| a[i] != b[i]).count();
+    assert!(
+        changed > 50,
+        "free slip changed the acceleration of {changed} particles only"
+    );
 }
 
 #[test]

@@ -770,3 +770,43 @@ fn a_surface_load_carries_q_over_its_span() {
         q * 0.1
     );
 }
+
+#[test]
+fn a_free_slip_wall_moves_with_the_soil_along_itself() {
+    use seepsph::physics::{
+        soil_wall_shear_sign, soil_wall_velocity, KIND_PILE, KIND_WALL, SOIL_WALLS_FREE_SLIP,
+    };
+    let mut p: Params = bytemuck::Zeroable::zeroed();
+    p.tank_w = 1.0;
+    let v = Vec2::new(0.3, -0.2);
+    // No slip (the default): every wall at rest, shear mirrored as it is.
+    assert_eq!(
+        soil_wall_velocity(KIND_WALL, Vec2::new(-0.01, 0.5), v, &p),
+        Vec2::ZERO
+    );
+    assert_eq!(soil_wall_shear_sign(KIND_WALL, &p), 1.0);
+    p.soil_walls = SOIL_WALLS_FREE_SLIP;
+    // Left and right walls keep the vertical part, the floor the horizontal part.
+    assert_eq!(
+        soil_wall_velocity(KIND_WALL, Vec2::new(-0.01, 0.5), v, &p),
+        Vec2::new(0.0, -0.2)
+    );
+    assert_eq!(
+        soil_wall_velocity(KIND_WALL, Vec2::new(1.01, 0.5), v, &p),
+        Vec2::new(0.0, -0.2)
+    );
+    assert_eq!(
+        soil_wall_velocity(KIND_WALL, Vec2::new(0.5, -0.01), v, &p),
+        Vec2::new(0.3, 0.0)
+    );
+    // A corner: the part along the diagonal removed.
+    let c = soil_wall_velocity(KIND_WALL, Vec2::new(-0.01, -0.01), v, &p);
+    assert!((c - Vec2::new(0.25, -0.25)).length() < 1e-6, "{c}");
+    assert_eq!(soil_wall_shear_sign(KIND_WALL, &p), -1.0);
+    // The pile stays a no-slip wall.
+    assert_eq!(
+        soil_wall_velocity(KIND_PILE, Vec2::new(0.5, 0.5), v, &p),
+        Vec2::ZERO
+    );
+    assert_eq!(soil_wall_shear_sign(KIND_PILE, &p), 1.0);
+}

@@ -5,7 +5,7 @@
 use super::{BulkModulus, CaseFile};
 use crate::physics::{
     drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER,
-    PERMEABILITY_CONSTANT, PERMEABILITY_KOZENY_CARMAN,
+    PERMEABILITY_CONSTANT, PERMEABILITY_KOZENY_CARMAN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
 };
 use bytemuck::Zeroable;
 
@@ -205,6 +205,11 @@ impl Params {
                 PERMEABILITY_KOZENY_CARMAN
             } else {
                 PERMEABILITY_CONSTANT
+            };
+            p.soil_walls = if s.walls == "free_slip" {
+                SOIL_WALLS_FREE_SLIP
+            } else {
+                SOIL_WALLS_NO_SLIP
             };
             p.soil_weight = d.submerged_unit_weight as f32;
             if case.water.is_some() {

@@ -4,6 +4,7 @@
 //! (`validation`, `validation_flow`, `validation_pile`), the derived constants (`derive`),
 //! the particles (`geometry`) and the surface load (`load`).
 
+mod bulk;
 pub mod derive;
 pub mod geometry;
 pub mod load;

@@ -2,6 +2,7 @@
 //! docs/case-format.md; unknown keys are refused (`deny_unknown_fields`) so that a
 //! misspelt key is an error rather than a silently ignored default.
 
+pub use super::bulk::BulkModulus;
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -114,42 +115,6 @@ pub struct Water {
     pub regions: Vec<Region>,
 }
 
-/// Bulk modulus choice for the soil Hooke pressure (eq. 19): "paper" (K = 50 rho0 g Hmax),
-/// "elastic" (K = E / (3 (1 - 2 nu))) or an explicit value in Pa.
-#[derive(Debug, Clone)]
-pub enum BulkModulus {
-    Named(String),
-    Value(f64),
-}
-
-/// A string or a number (integer or float). Hand-written rather than `#[serde(untagged)]` so
-/// that a wrong type reports what is allowed instead of "did not match any variant"; the
-/// string itself is checked by `validate`.
-impl<'de> Deserialize<'de> for BulkModulus {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl serde::de::Visitor<'_> for V {
-            type Value = BulkModulus;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("\"paper\", \"elastic\" or a bulk modulus in Pa (a number > 0)")
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<BulkModulus, E> {
-                Ok(BulkModulus::Named(v.to_string()))
-            }
-            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<BulkModulus, E> {
-                Ok(BulkModulus::Value(v))
-            }
-            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<BulkModulus, E> {
-                Ok(BulkModulus::Value(v as f64))
-            }
-            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<BulkModulus, E> {
-                Ok(BulkModulus::Value(v as f64))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Soil {
@@ -193,6 +158,10 @@ pub struct Soil {
     /// (n0^3/(1-n0)^2)), default "constant"; see docs/model.md.
     #[serde(default = "default_permeability_law")]
     pub permeability_law: String,
+    /// How the tank's walls and floor hold the soil in its strain rate: "no_slip" (default)
+    /// or "free_slip" (the wall moves with the soil along it); see docs/model.md.
+    #[serde(default = "default_soil_walls")]
+    pub walls: String,
     /// Rectangles filled with soil; derived from `[sheet_pile_problem]` when the case has one.
     #[serde(default)]
     pub regions: Vec<Region>,
@@ -392,6 +361,9 @@ fn default_coupling() -> String {
 }
 fn default_permeability_law() -> String {
     "constant".into()
+}
+fn default_soil_walls() -> String {
+    "no_slip".into()
 }
 fn default_output_interval() -> f64 {
     0.01

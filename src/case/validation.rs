@@ -267,6 +267,13 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
                 "must be \"constant\" or \"kozeny_carman\"",
             ));
         }
+        if s.walls != "no_slip" && s.walls != "free_slip" {
+            return Err(bad(
+                "soil.walls",
+                format!("\"{}\"", s.walls),
+                "must be \"no_slip\" or \"free_slip\"",
+            ));
+        }
         check_regions("soil.regions", &s.regions, &case.tank, res.dx)?;
         if let Some(w) = &case.water {
             // The grain density (1-n) rho_grain = density must exceed the water it displaces

@@ -20,7 +20,7 @@ use super::Rates;
 use crate::physics::{
     is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    skeleton_porosity, Params, KIND_WATER,
+    skeleton_porosity, soil_wall_velocity, Params, KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::water_transport;
@@ -78,7 +78,12 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
         if same || wall {
             let f = wendland_grad_factor(r2, p);
             let g = d * f;
-            let dv = st.vel[j] - vi;
+            let vj = if water || same {
+                st.vel[j]
+            } else {
+                soil_wall_velocity(kj, st.pos[j], vi, p)
+            };
+            let dv = vj - vi;
             // eq. 13 with v_i - v_j = -dv, on the velocities the particles move with (the
             // transport velocity for water; walls do not move).
             let du = if water { st.vel_adv[j] - ui } else { dv };

@@ -32,7 +32,8 @@ use super::Rates;
 use crate::physics::{
     buoyancy_share, drag_coefficient, is_boundary, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
-    load_acceleration, skeleton_porosity, soil_drag_share, Params, KIND_WATER,
+    load_acceleration, skeleton_porosity, soil_drag_share, soil_wall_shear_sign, Params,
+    KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::drag_scale;
@@ -140,9 +141,9 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
         let kj = st.kind[j];
         let g = d * wendland_grad_factor(r2, p);
         if is_soil_phase(kj) || is_soil_wall(kj) {
-            let (rho_j, sig_j) = if is_soil_phase(kj) {
+            let (rho_j, sig_j, vj) = if is_soil_phase(kj) {
                 let (s, pj) = (st.stress[j], st.pressure[j]);
-                (st.rho[j], [s[0] - pj, s[1] - pj, s[2]])
+                (st.rho[j], [s[0] - pj, s[1] - pj, s[2]], st.vel[j])
             } else {
                 // Mirror with the weight of the soil between, compression only.
                 (
@@ -150,13 +151,16 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
                     [
                         sig_i[0].min(wall_limit),
                         (sig_i[1] - p.soil_weight * d.y).min(wall_limit),
-                        sig_i[2],
+                        sig_i[2] * soil_wall_shear_sign(kj, p),
                     ],
+                    // The wall at rest for the viscosity in both modes: it damps sliding
+                    // along a free-slip wall but holds no stress.
+                    Vec2::ZERO,
                 )
             };
             let jr2 = 1.0 / (rho_j * rho_j);
             let pij = artificial_viscosity(
-                (vi - st.vel[j]).dot(d),
+                (vi - vj).dot(d),
                 r2,
                 0.5 * (rho_i + rho_j),
                 p.c_s,

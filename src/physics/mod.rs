@@ -146,6 +146,8 @@ pub struct Params {
     pub load_y0: f32,
     pub load_x0: f32,
     pub load_x1: f32,
+    /// `SOIL_WALLS_NO_SLIP` or `SOIL_WALLS_FREE_SLIP` (`soil_wall_velocity`).
+    pub soil_walls: u32,
 }
 
 /// The surface load's acceleration on a particle of kind k at x (`case::load`): the soil's
@@ -169,6 +171,58 @@ pub const COUPLING_PAPER: u32 = 1;
 /// (n0^3/(1-n0)^2) (Kozeny-Carman).
 pub const PERMEABILITY_CONSTANT: u32 = 0;
 pub const PERMEABILITY_KOZENY_CARMAN: u32 = 1;
+/// `Params::soil_walls`: the tank's walls and floor hold the soil still in its strain rate,
+/// or only against motion into them (the velocity along them is the soil's own).
+pub const SOIL_WALLS_NO_SLIP: u32 = 0;
+pub const SOIL_WALLS_FREE_SLIP: u32 = 1;
+
+/// The velocity a wall particle of kind `kj` at `xj` has in the strain rate of a soil
+/// particle moving at `vi`. No slip: at rest. Free slip, for the tank's walls and floor (not
+/// the pile nor held soil): the soil's velocity less its part along the wall's inward normal
+/// n, vi - (vi . n) n, so the soil's strain rate sees no shear from the wall; the wall's
+/// mirrored stress then reverses the shear (`soil_wall_shear_sign`), so the wall takes none.
+/// With no slip, the strain rate builds shear beside the walls and the mirrored stress
+/// carries it into the soil beside: under a surface load the soil within about H of a wall
+/// sheds its load onto the middle (measured in a dry column: +40 Pa beside the walls and +175
+/// Pa in the middle under 150 Pa; free slip: +143 and +174, docs/validation.md
+/// "Consolidation").
+#[inline]
+pub fn soil_wall_velocity(kj: u32, xj: glam::Vec2, vi: glam::Vec2, p: &Params) -> glam::Vec2 {
+    if p.soil_walls != SOIL_WALLS_FREE_SLIP || kj != KIND_WALL {
+        return glam::Vec2::ZERO;
+    }
+    // The tank's inward normal at xj: +x left of the tank, -x right of it, +y below it
+    // (the corners take the diagonal).
+    let nx = if xj.x < 0.0 {
+        1.0
+    } else if xj.x > p.tank_w {
+        -1.0
+    } else {
+        0.0
+    };
+    let ny = if xj.y < 0.0 { 1.0 } else { 0.0 };
+    let n0 = glam::Vec2::new(nx, ny);
+    let len = (n0.x * n0.x + n0.y * n0.y).sqrt();
+    if len == 0.0 {
+        return glam::Vec2::ZERO;
+    }
+    let n = n0 / len;
+    vi - n * (vi.x * n.x + vi.y * n.y)
+}
+
+/// The sign of the shear stress a wall of kind `kj` mirrors from a soil particle: the same
+/// (no slip: the stress continues into the wall) or reversed at the tank's walls and floor
+/// with free slip (the mirror image of a shear stress across a wall is its opposite, so the
+/// wall's traction along itself is zero).
+#[inline]
+pub fn soil_wall_shear_sign(kj: u32, p: &Params) -> f32 {
+    if p.soil_walls == SOIL_WALLS_FREE_SLIP && kj == KIND_WALL {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
 /// The least porosity `skeleton_porosity` gives: the drag's n/k(n) is finite.
 pub const POROSITY_MIN: f32 = 0.01;
 
