@@ -51,6 +51,7 @@ fn density_strain_rate(
     let water = ki == KIND_WATER;
     let mass = select(params.mass_s, params.mass_w, water);
     let rho_i = rho[i].x;
+    let rho_kin_i = rho[i].y;
     let vui = vel[i];
     let vi = vui.xy;
     let ui = vui.zw;
@@ -99,7 +100,12 @@ fn density_strain_rate(
                 if same && water && params.delta_w > 0.0 {
                     drho = drho + delta_diffusion(rho_i, rho[j].x, d, r2, f, params);
                 }
-                let gv = g * (mass / select(rho_i, rho[j].x, same));
+                // The soil's volumes from its kinematic density (cpu::density).
+                let rj = rho[j];
+                var gv = g * (mass / select(rho_i, rj.x, same));
+                if !water {
+                    gv = g * (mass / select(rho_kin_i, rj.y, same));
+                }
                 l = l + vec4<f32>(dv.x * gv.x, dv.x * gv.y, dv.y * gv.x, dv.y * gv.y);
                 if same && water {
                     water_cover = water_cover + wendland_w(r2, params) * (params.mass_w / rho[j].x);

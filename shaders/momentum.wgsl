@@ -132,7 +132,7 @@ fn water_acc(i: u32) -> vec2<f32> {
                 // eq. 25 with soil particle j's own n/k.
                 let rj = rho[j];
                 let d_j = drag_coefficient(skeleton_porosity(rj.y, p), p);
-                let vol = p.mass_s / rj.x;
+                let vol = p.mass_s / rj.y;
                 drag = drag + (vi - vel[j].xy) * (vol * wendland_w(r2, p) * d_j);
             }
         }
@@ -144,7 +144,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
     let p = params;
     let xi = pos[i];
     let vi = vel[i].xy;
-    let rho_i = rho[i].x;
+    let rho_i = rho[i].y;
     let n_i = skeleton_porosity(rho[i].y, p);
     let d_i = drag_coefficient(n_i, p);
     let p_i = pressure[i];
@@ -179,7 +179,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
                 if is_soil_phase(kj) {
                     let s = stress[j];
                     let pj = pressure[j];
-                    rho_j = rho[j].x;
+                    rho_j = rho[j].y;
                     sig_j = vec3<f32>(s.x - pj, s.y - pj, s.z);
                 } else {
                     // Mirror with the weight of the soil between, compression only.

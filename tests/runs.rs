@@ -123,7 +123,10 @@ fn water_crosses_a_soil_layer_at_darcys_flux() {
 /// permeability of that porosity, k0 (n^3/(1-n)^2)/(n0^3/(1-n0)^2) = 2.97 k0 with
 /// Kozeny-Carman, and k0 with a constant k. Fails if the drag or the water's volume fraction
 /// keep the case's porosity (the flux would be k0 i for Kozeny-Carman, or 0.35/0.45 k0 i at
-/// constant k if only the drag followed).
+/// constant k if only the drag followed). The layer is loosened in place: its particles keep
+/// the lattice while their volumes m/rho_kin grow by rho0/rho_k = 1.18, so the drag's sum
+/// over them is that much larger and the expected flux that much smaller (a loosening that
+/// moves the particles apart keeps the sum at 1).
 #[test]
 fn a_loosened_layer_passes_the_flux_of_its_porosity() {
     let (n0, n) = (0.35f64, 0.45f64);
@@ -143,7 +146,8 @@ fn a_loosened_layer_passes_the_flux_of_its_porosity() {
                 st.rho_kin[i] = rho_k;
             }
         }
-        let k = c.soil.as_ref().unwrap().permeability * ratio;
+        let overlap = (1.0 - n0) / (1.0 - n);
+        let k = c.soil.as_ref().unwrap().permeability * ratio / overlap;
         darcy_flux_check(&c, solver, k);
     }
 }
@@ -176,5 +180,41 @@ fn darcy_flux_check(c: &case::CaseFile, mut solver: CpuSolver, k: f64) {
         (q / (k * i) - 1.0).abs() < 0.05,
         "flux {q} m/s against k i = {} (i = {i})",
         k * i
+    );
+}
+
+/// A dry elastic column (the consolidation case without its water, dx = 5 mm) carries its
+/// weight and a surface load with the stress they apply: the vertical stress of its lower
+/// half, averaged over its ringing (1-2 s), against rho g (H - y) + q within 2 %. With the
+/// soil's volumes from its EOS density (compressed by the geostatic pressure on an undeformed
+/// lattice) it was 5.3 % high, and the column sank under its own weight (docs/model.md "Soil
+/// volumes").
+#[test]
+fn a_loaded_dry_column_carries_its_weight_and_load() {
+    let text = std::fs::read_to_string("cases/consolidation.toml").unwrap();
+    let (a, b) = (text.find("[water]").unwrap(), text.find("[soil]").unwrap());
+    let text = format!("{}{}", &text[..a], &text[b..]).replace("dx = 0.0025", "dx = 0.005");
+    let (c, mut solver) = solver_for(&text);
+    let (h, q) = (0.1f64, c.load.as_ref().unwrap().pressure);
+    let rho_g = c.soil.as_ref().unwrap().density * c.gravity;
+    let (mut measured, mut expected) = (0.0f64, 0.0f64);
+    for k in 0..=100 {
+        let t = 1.0 + 0.01 * k as f64;
+        while solver.time < t {
+            solver.step(1.0).unwrap();
+        }
+        let st = &solver.state;
+        for i in (0..st.len()).filter(|&i| st.kind[i] == KIND_SOIL) {
+            let y0 = st.pos0[i].y as f64;
+            if y0 < 0.5 * h && y0 > c.resolution.dx {
+                measured += (st.pressure[i] - st.stress[i][1]) as f64;
+                expected += rho_g * (h - y0) + q;
+            }
+        }
+    }
+    let ratio = measured / expected;
+    assert!(
+        (ratio - 1.0).abs() < 0.02,
+        "lower half's vertical stress {ratio:.4} x its weight above plus the load"
     );
 }

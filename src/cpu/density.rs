@@ -6,7 +6,8 @@
 //!   (the transport velocity for water, `solver::transport`; v for soil).
 //! - Velocity gradient for the strain and rotation rates (eqs. 21-24) and the viscous stress
 //!   (eq. 15): grad v_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m_j / rho_j, over the
-//!   same neighbours (walls mirror the particle's volume). Eqs. 23-24 as printed use
+//!   same neighbours (walls mirror the particle's volume; the soil's volumes are m/rho_kin,
+//!   `cpu::momentum`). Eqs. 23-24 as printed use
 //!   (v_i - v_j), which is the gradient with the wrong sign for grad_i W; we use the sign that
 //!   reproduces a linear velocity field (tested). Stored as [dvx/dx, dvx/dy, dvy/dx, dvy/dy].
 //! - Pore pressure at a soil particle: the Shepard average of the pressure of the water
@@ -91,7 +92,11 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
             if same && water && p.delta_w > 0.0 {
                 drho += delta_diffusion(rho_i, st.rho[j], d, r2, f, p);
             }
-            let gv = g * (mass / if same { st.rho[j] } else { rho_i });
+            let gv = if water {
+                g * (mass / if same { st.rho[j] } else { rho_i })
+            } else {
+                g * (mass / if same { st.rho_kin[j] } else { st.rho_kin[i] })
+            };
             l[0] += dv.x * gv.x;
             l[1] += dv.x * gv.y;
             l[2] += dv.y * gv.x;

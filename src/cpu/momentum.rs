@@ -14,6 +14,11 @@
 //! mass, m_a = n_a (R = n^2 gamma_w (v_w - v_s)/k inside), and the share f_b = 1 - n_i of
 //! the pore-pressure gradient; the "paper" coupling uses m_a = n_a/n_i and f_b = 1
 //! (`physics::soil_drag_share`, `buoyancy_share`; docs/model.md).
+//! The soil's rho in these sums (its volumes m/rho and mass per volume) is its kinematic
+//! density `rho_kin`, which starts at rho0_s on the lattice as placed: the EOS density rho
+//! starts compressed by the geostatic pressure on the same lattice, and its m/rho^2 made
+//! the stress divergence (rho0/rho)^2 short, so the soil sank under its own weight and carried
+//! loads with too much stress (docs/model.md "Soil volumes").
 //!
 //! The soil pass also gives the upward local hydraulic gradient on each soil-phase particle,
 //! i_up = (n / k) [sum_a V_a (v_a - v_i) W_ia]_y (Darcy: n (v_w - v_s) = k i), which the
@@ -112,7 +117,7 @@ fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
         } else if is_porous(kj) {
             // eq. 25 with soil particle j's own n/k (its porosity follows its skeleton).
             let d_j = drag_coefficient(skeleton_porosity(st.rho_kin[j], p), p);
-            let vol = p.mass_s / st.rho[j];
+            let vol = p.mass_s / st.rho_kin[j];
             drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p) * d_j);
         }
     });
@@ -124,7 +129,7 @@ fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
 fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
     let xi = st.pos[i];
     let vi = st.vel[i];
-    let rho_i = st.rho[i];
+    let rho_i = st.rho_kin[i];
     let p_i = st.pressure[i];
     let s_i = st.stress[i];
     let ir2 = 1.0 / (rho_i * rho_i);
@@ -143,7 +148,7 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
         if is_soil_phase(kj) || is_soil_wall(kj) {
             let (rho_j, sig_j, vj) = if is_soil_phase(kj) {
                 let (s, pj) = (st.stress[j], st.pressure[j]);
-                (st.rho[j], [s[0] - pj, s[1] - pj, s[2]], st.vel[j])
+                (st.rho_kin[j], [s[0] - pj, s[1] - pj, s[2]], st.vel[j])
             } else {
                 // Mirror with the weight of the soil between, compression only.
                 (
