@@ -86,8 +86,8 @@ fn print_check(c: &CaseFile, path: &Path) {
             d.young_modulus_used, d.stiffness_scale, d.shear_modulus, d.bulk_modulus, d.bulk_modulus_rule
         );
         println!(
-            "                c_soil = {:.3} m/s, grain density = {:.1} kg/m^3, porosity {} (follows the skeleton), k = {} m/s ({})",
-            d.c_soil, d.grain_density, s.porosity, s.permeability, s.permeability_law
+            "                c_soil = {:.3} m/s, grain density = {:.1} kg/m^3, porosity {} (follows the skeleton), k = {} m/s ({}), tank walls {}",
+            d.c_soil, d.grain_density, s.porosity, s.permeability, s.permeability_law, s.walls
         );
         if c.water.is_some() {
             println!(
