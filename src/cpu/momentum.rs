@@ -146,9 +146,9 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
         let kj = st.kind[j];
         let g = d * wendland_grad_factor(r2, p);
         if is_soil_phase(kj) || is_soil_wall(kj) {
-            let (rho_j, sig_j, vj) = if is_soil_phase(kj) {
+            let (rho_j, sig_j) = if is_soil_phase(kj) {
                 let (s, pj) = (st.stress[j], st.pressure[j]);
-                (st.rho_kin[j], [s[0] - pj, s[1] - pj, s[2]], st.vel[j])
+                (st.rho_kin[j], [s[0] - pj, s[1] - pj, s[2]])
             } else {
                 // Mirror with the weight of the soil between, compression only.
                 (
@@ -158,14 +158,13 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
                         (sig_i[1] - p.soil_weight * d.y).min(wall_limit),
                         sig_i[2] * soil_wall_shear_sign(kj, p),
                     ],
-                    // The wall at rest for the viscosity in both modes: it damps sliding
-                    // along a free-slip wall but holds no stress.
-                    Vec2::ZERO,
                 )
             };
             let jr2 = 1.0 / (rho_j * rho_j);
+            // Walls at rest for the viscosity in both wall modes: it damps sliding along a
+            // free-slip wall but holds nothing at rest.
             let pij = artificial_viscosity(
-                (vi - vj).dot(d),
+                (vi - st.vel[j]).dot(d),
                 r2,
                 0.5 * (rho_i + rho_j),
                 p.c_s,

@@ -5,6 +5,7 @@ pub mod checkpoint;
 pub mod fields;
 pub mod identity;
 pub mod vtk;
+mod vtk_read;
 
 use serde::Serialize;
 use std::io::Write;
