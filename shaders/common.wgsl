@@ -64,6 +64,8 @@ struct Params {
     load_x0: f32,
     load_x1: f32,
     soil_walls: u32,
+    // Host only (solver::schedule): 0 predictor-corrector, 1 leapfrog.
+    integrator: u32,
 }
 
 // Particle kinds (src/physics/mod.rs).

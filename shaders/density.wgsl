@@ -21,6 +21,9 @@
 @group(0) @binding(9) var<storage, read_write> grad_v_out: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read_write> pore_p_out: array<f32>;
 @group(0) @binding(11) var<storage, read_write> transport_out: array<vec4<f32>>;
+// The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
+// writes nothing, so the rates the leapfrog carries stay.
+@group(0) @binding(12) var<uniform> gate: Clock;
 
 // delta-SPH diffusion of one water pair with the hydrostatic part removed
 // (cpu::density::delta_diffusion); d = x_i - x_j, grad_i W_ij = f d.
@@ -37,7 +40,7 @@ fn density_strain_rate(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
-    if i >= params.n_particles {
+    if i >= params.n_particles || gate.dt <= 0.0 {
         return;
     }
     let ki = kind[i];

@@ -1,7 +1,12 @@
-// Predictor-corrector time integration (cpu::integrate::integrate, eqs. 31-35), then the
-// equations of state and the Mohr-Coulomb return (cpu::integrate::eos_all) in the same pass:
+// Time integration (cpu::integrate::integrate, eqs. 31-35, both schemes of
+// solver::schedule), then the equations of state and the Mohr-Coulomb return
+// (solver::eos_all) in the same pass:
 //   predictor:  phi^{n+1/2} = phi^n + dt/2 F(y^n),        x^{n+1/2} = x^n + dt/2 u^n
 //   corrector:  phi^{n+1}   = phi^n + dt F(y^{n+1/2}),    x^{n+1}   = x^n + dt u^{n+1/2}
+//   kick-drift: the corrector's formula with F^n (the predicted state), and the half kick
+//               phi^n + dt/2 F^n at x^{n+1} written back into the start state
+//               (cpu::integrate::keep_half), no EOS, no caps
+//   kick:       phi^{n+1} = phi^{n+1/2} + dt/2 F*, from the half kick; x stays
 // for phi in (v, rho, S); u the velocity a particle moves with (for water its transport
 // velocity, solver::transport; vel holds (v, u)). Reads the start state y^n and the rates,
 // writes the out state (ping-pong). Walls, pile and held soil keep their start fields (copied, so that the out
@@ -11,7 +16,7 @@
 // each invocation touches only its own particle's kind.
 
 struct Stage {
-    // 0: predictor, 1: corrector (solver::Stage).
+    // 0: predictor, 1: corrector, 2: kick-drift, 3: kick (solver::Stage).
     stage: u32,
     _pad0: u32,
     _pad1: u32,
@@ -20,18 +25,21 @@ struct Stage {
 
 const STAGE_PREDICTOR: u32 = 0u;
 const STAGE_CORRECTOR: u32 = 1u;
+const STAGE_KICK_DRIFT: u32 = 2u;
+const STAGE_KICK: u32 = 3u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> stage: Stage;
 @group(0) @binding(2) var<uniform> clock: Clock;
-@group(0) @binding(3) var<storage, read> pos_n: array<vec2<f32>>;
+// The start state; pos, vel, rho and stress take the half kick in the kick-drift stage.
+@group(0) @binding(3) var<storage, read_write> pos_n: array<vec2<f32>>;
 // (v, u): velocity and transport velocity (solver::transport).
-@group(0) @binding(4) var<storage, read> vel_n: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> vel_n: array<vec4<f32>>;
 // (rho, rho_kin): the density and the kinematic density, which takes the same rate and
 // neither cap (state::State::rho_kin).
-@group(0) @binding(5) var<storage, read> rho_n: array<vec2<f32>>;
+@group(0) @binding(5) var<storage, read_write> rho_n: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read> pressure_n: array<f32>;
-@group(0) @binding(7) var<storage, read> stress_n: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> stress_n: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> kind: array<u32>;
 @group(0) @binding(9) var<storage, read> drho: array<f32>;
 @group(0) @binding(10) var<storage, read> dstress: array<vec4<f32>>;
@@ -77,6 +85,11 @@ fn integrate(
             rho = rr_n.x + half * drho[i];
             rho_k = rr_n.y + half * drho[i];
             s = stress_n[i] + half * ds;
+        } else if stage.stage == STAGE_KICK {
+            v = vu_n.xy + a * half;
+            rho = rr_n.x + half * drho[i];
+            rho_k = rr_n.y + half * drho[i];
+            s = stress_n[i] + half * ds;
         } else {
             let v_half = vu_n.xy + a * half;
             x = pos_n[i] + transport_velocity(v_half, t) * dt;
@@ -84,6 +97,13 @@ fn integrate(
             rho = rr_n.x + dt * drho[i];
             rho_k = rr_n.y + dt * drho[i];
             s = stress_n[i] + dt * ds;
+            if stage.stage == STAGE_KICK_DRIFT {
+                // The half kick, kept for the kick (cpu::integrate::keep_half).
+                pos_n[i] = x;
+                vel_n[i] = vec4<f32>(v_half, transport_velocity(v_half, t));
+                rho_n[i] = vec2<f32>(rr_n.x + half * drho[i], rr_n.y + half * drho[i]);
+                stress_n[i] = stress_n[i] + half * ds;
+            }
         }
         u = transport_velocity(v, t);
         if k == KIND_SOIL {
@@ -93,7 +113,7 @@ fn integrate(
             // Loose grains carry no tension at all.
             rho = max(rho, params.rho0_s);
         }
-        if stage.stage == STAGE_CORRECTOR && is_soil_phase(k) {
+        if (stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK) && is_soil_phase(k) {
             let k_new = erosion_step(k, rho, seep[i], params);
             if k_new != k {
                 kind[i] = k_new;

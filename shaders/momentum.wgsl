@@ -26,6 +26,9 @@
 @group(0) @binding(11) var<storage, read> transport: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read_write> acc_out: array<vec2<f32>>;
 @group(0) @binding(13) var<storage, read_write> seep_out: array<f32>;
+// The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
+// writes nothing, so the rates the leapfrog carries stay.
+@group(0) @binding(14) var<uniform> gate: Clock;
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
@@ -231,7 +234,7 @@ fn momentum(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
-    if i >= params.n_particles {
+    if i >= params.n_particles || gate.dt <= 0.0 {
         return;
     }
     let gvec = vec2<f32>(0.0, -params.gravity);

@@ -7,6 +7,9 @@
 @group(0) @binding(2) var<storage, read> kind: array<u32>;
 @group(0) @binding(3) var<storage, read> grad_v: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> dstress_out: array<vec4<f32>>;
+// The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
+// writes nothing, so the rates the leapfrog carries stay.
+@group(0) @binding(5) var<uniform> gate: Clock;
 
 // Jaumann stress rate of one particle from its deviatoric stress s = (sxx, syy, sxy, szz)
 // and velocity gradient l = (dvx/dx, dvx/dy, dvy/dx, dvy/dy) (cpu::stress::jaumann_rate).
@@ -32,7 +35,7 @@ fn stress_rate(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let i = folded_workgroup(wid, nwg) * WG_SIZE + lid;
-    if i >= params.n_particles {
+    if i >= params.n_particles || gate.dt <= 0.0 {
         return;
     }
     var ds = vec4<f32>(0.0);

@@ -3,7 +3,8 @@
 //! pass of a step alone (`Solver::pass_times`), to show where a step's time goes.
 
 use crate::case::CaseFile;
-use crate::solver::Solver;
+use crate::physics::Params;
+use crate::solver::{force_evaluations, passes, Solver};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -16,6 +17,9 @@ pub struct BenchResult {
     pub steps: u64,
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
+    /// `run.integrator` of the case, and its force evaluations (momentum passes) per step.
+    pub integrator: String,
+    pub force_evaluations_per_step: u32,
     /// Each pass timed alone (`--passes`), empty otherwise.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub passes: Vec<PassTime>,
@@ -24,7 +28,7 @@ pub struct BenchResult {
 /// One pass of a step timed alone on the state the timed steps left.
 #[derive(Debug, Clone, Serialize)]
 pub struct PassTime {
-    /// The CPU function's name (`cpu::PASSES`); the GPU pass of the same name.
+    /// The CPU function's name (`solver::PASSES`); the GPU pass of the same name.
     pub pass: String,
     pub calls_per_step: u32,
     pub ms_per_call: f64,
@@ -36,9 +40,11 @@ pub struct PassTime {
 pub const PASS_REPS: u32 = 20;
 
 /// Time each pass of `solver` alone (`Solver::pass_times`), then put the solver back as it
-/// was; `step_s` is the mean step time the shares are taken of.
+/// was; `step_s` is the mean step time the shares are taken of, `p` the case's parameters
+/// (the calls per step follow its integrator).
 pub fn pass_times(
     solver: &mut dyn Solver,
+    p: &Params,
     reps: u32,
     step_s: f64,
 ) -> Result<Vec<PassTime>, crate::solver::StepError> {
@@ -52,7 +58,7 @@ pub fn pass_times(
             adapter: solver.adapter().name,
             message: format!("restoring the state after the pass timing: {message}"),
         })?;
-    Ok(crate::solver::PASSES
+    Ok(passes(p)
         .iter()
         .zip(times)
         .map(|(&(pass, calls), s)| PassTime {
@@ -67,9 +73,10 @@ pub fn pass_times(
 /// Steps excluded from the timing (pipeline compilation, first allocations, caches).
 pub const WARMUP_STEPS: u64 = 5;
 
-/// Time `steps` steps of `solver` after the warm-up.
+/// Time `steps` steps of `solver` (on the case of `p`) after the warm-up.
 pub fn measure(
     solver: &mut dyn Solver,
+    p: &Params,
     dx: f64,
     particles: usize,
     steps: u64,
@@ -91,6 +98,13 @@ pub fn measure(
         steps: done,
         wall_s,
         particle_steps_per_s: particles as f64 * done as f64 / wall_s,
+        integrator: if crate::solver::leapfrog(p) {
+            "leapfrog"
+        } else {
+            "predictor_corrector"
+        }
+        .into(),
+        force_evaluations_per_step: force_evaluations(p),
         passes: Vec::new(),
     })
 }
@@ -106,8 +120,16 @@ pub fn case_at(case: &CaseFile, dx: f64) -> Result<CaseFile, crate::case::CaseEr
 /// The table `bench` prints: one row per run, and the GPU/CPU ratio of each resolution.
 pub fn table(results: &[BenchResult]) -> String {
     let mut out = format!(
-        "{:<5} {:<44} {:>8} {:>9} {:>6} {:>9} {:>15} {:>9}\n",
-        "back", "adapter", "dx", "particles", "steps", "wall s", "particle-steps/s", "gpu/cpu"
+        "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9} {:>15} {:>9}\n",
+        "back",
+        "adapter",
+        "dx",
+        "particles",
+        "steps",
+        "F/stp",
+        "wall s",
+        "particle-steps/s",
+        "gpu/cpu"
     );
     for r in results {
         let cpu = results
@@ -121,8 +143,16 @@ pub fn table(results: &[BenchResult]) -> String {
         let mut name = r.adapter.clone();
         name.truncate(44);
         out += &format!(
-            "{:<5} {:<44} {:>8} {:>9} {:>6} {:>9.3} {:>15.4e} {:>9}\n",
-            r.backend, name, r.dx, r.particles, r.steps, r.wall_s, r.particle_steps_per_s, ratio
+            "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9.3} {:>15.4e} {:>9}\n",
+            r.backend,
+            name,
+            r.dx,
+            r.particles,
+            r.steps,
+            r.force_evaluations_per_step,
+            r.wall_s,
+            r.particle_steps_per_s,
+            ratio
         );
     }
     out

@@ -594,6 +594,14 @@ fn integers_are_accepted_where_floats_are_expected() {
         "\"slip\"",
         "must be \"no_slip\" or \"free_slip\"",
     );
+    assert_valid(&set("run.integrator", "\"leapfrog\""));
+    assert_valid(&set("run.integrator", "\"predictor_corrector\""));
+    assert_bad(
+        &set("run.integrator", "\"verlet\""),
+        "run.integrator",
+        "\"verlet\"",
+        "must be \"predictor_corrector\" or \"leapfrog\"",
+    );
 }
 
 #[test]

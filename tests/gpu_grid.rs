@@ -1,5 +1,5 @@
 //! GPU grid passes (hash/count, scan, scatter) and the density gather against the CPU
-//! reference. Integers must be equal; floats within 1e-5 of the field's scale. Needs a
+//! reference; the gate of the rate passes (`gpu::util::ParticlePass`). Integers must be equal; floats within 1e-5 of the field's scale. Needs a
 //! wgpu adapter: without one every test fails with a message naming mesa-vulkan-drivers.
 //! Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe).
 
@@ -8,7 +8,10 @@ use seepsph::cpu::{density::density_strain_rate, Rates};
 use seepsph::gpu::buffers::{GpuParticles, GpuRates};
 use seepsph::gpu::density::DensityStrainRate;
 use seepsph::gpu::grid::{GpuGrid, GridPasses};
+use seepsph::gpu::momentum::Momentum;
 use seepsph::gpu::scan::Scan;
+use seepsph::gpu::stress::StressRate;
+use seepsph::gpu::timestep::Clock;
 use seepsph::gpu::util::{storage_buffer, storage_init, Readback};
 use seepsph::gpu::GpuContext;
 use seepsph::physics::{tait_pressure, Params, KIND_NAMES};
@@ -329,7 +332,7 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let gst = GpuParticles::upload(device, p, st);
     let grid = GpuGrid::new(device, &passes, p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, st.len() as u32);
-    let bg = density.bind(device, &gst, &grid, &rates);
+    let bg = density.bind(device, &gst, &grid, &rates, None);
     let mut enc = device.create_command_encoder(&Default::default());
     grid.encode(&passes, &mut enc);
     {
@@ -470,6 +473,83 @@ fn density_matches_cpu_on_kodaka() {
         "free slip changed the strain rate of {changed} particles only"
     );
     density_parity(&ctx, &fs, &st, "kodaka disturbed, free-slip walls");
+}
+
+/// The rate passes bound with the clock as their gate write nothing when its dt is 0 (the
+/// steps past a target, whose evaluation must leave the leapfrog's carried rates alone) and
+/// exactly what the open gate writes when dt > 0.
+#[test]
+fn rate_passes_write_nothing_through_a_closed_gate() {
+    let ctx = context();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let s = sim::setup(&kodaka(0.01));
+    let (p, st) = (s.params, s.state);
+    let n = st.len() as u32;
+    let wg = seepsph::gpu::shader::WG_PARTICLES;
+    let grid_passes = GridPasses::new(device);
+    let (density, stress, momentum) = (
+        DensityStrainRate::new(device, wg),
+        StressRate::new(device, wg),
+        Momentum::new(device, wg),
+    );
+    let gst = GpuParticles::upload(device, &p, &st);
+    let grid = GpuGrid::new(device, &grid_passes, &p, &gst.params, &gst.pos, &gst.kind);
+    let sentinel = 7.25f32;
+    // (drho, dstress, acc) after one dispatch of the three passes through `gate`.
+    let run = |gate: Option<&wgpu::Buffer>| {
+        let rates = GpuRates::new(device, n);
+        for (b, len) in [(&rates.drho, 1), (&rates.dstress, 4), (&rates.acc, 2)] {
+            queue.write_buffer(
+                b,
+                0,
+                bytemuck::cast_slice(&vec![sentinel; len * n as usize]),
+            );
+        }
+        let groups = [
+            density.bind(device, &gst, &grid, &rates, gate),
+            stress.bind(device, &gst, &rates, gate),
+            momentum.bind(device, &gst, &grid, &rates, gate),
+        ];
+        let mut enc = device.create_command_encoder(&Default::default());
+        grid.encode(&grid_passes, &mut enc);
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            density.encode(&mut pass, &groups[0], n);
+            stress.encode(&mut pass, &groups[1], n);
+            momentum.encode(&mut pass, &groups[2], n);
+        }
+        queue.submit([enc.finish()]);
+        let mut rb = Readback::new(device, 16);
+        let drho: Vec<f32> = rb.read(device, queue, &rates.drho, n as usize);
+        let ds: Vec<[f32; 4]> = rb.read(device, queue, &rates.dstress, n as usize);
+        let acc: Vec<[f32; 2]> = rb.read(device, queue, &rates.acc, n as usize);
+        (drho, ds, acc)
+    };
+    let gate = |dt: f32| {
+        let mut c = Clock::new(&p, seepsph::solver::phases(&st));
+        c.dt = dt;
+        c.buffer(device)
+    };
+    let closed = run(Some(&gate(0.0)));
+    let untouched = |v: &[f32]| v.iter().all(|&x| x == sentinel);
+    assert!(untouched(&closed.0), "drho written through a closed gate");
+    assert!(
+        untouched(closed.1.as_flattened()),
+        "dstress written through a closed gate"
+    );
+    assert!(
+        untouched(closed.2.as_flattened()),
+        "acc written through a closed gate"
+    );
+    let open = run(None);
+    assert!(
+        !untouched(&open.0) && !untouched(open.2.as_flattened()),
+        "the open gate writes"
+    );
+    let through = run(Some(&gate(1e-4)));
+    assert_eq!(through.0, open.0, "drho: dt > 0 as the open gate");
+    assert_eq!(through.1, open.1, "dstress: dt > 0 as the open gate");
+    assert_eq!(through.2, open.2, "acc: dt > 0 as the open gate");
 }
 
 #[test]

@@ -9,7 +9,7 @@ mod common;
 use bytemuck::Pod;
 use common::{kodaka, Lcg};
 use glam::Vec2;
-use seepsph::cpu::integrate::integrate;
+use seepsph::cpu::integrate::{integrate, keep_half};
 use seepsph::cpu::stress::stress_rate;
 use seepsph::cpu::timestep::{max_speed_accel, time_step};
 use seepsph::cpu::Rates;
@@ -260,7 +260,7 @@ fn stress_parity(ctx: &GpuContext, p: &Params, st: &State, r: &Rates, label: &st
     // Junk in dstress: the pass must overwrite every entry.
     r_in.dstress.iter_mut().for_each(|d| *d = [7e7; 4]);
     let grates = upload_rates(ctx, &r_in);
-    let bg = pass.bind(device, &gst, &grates);
+    let bg = pass.bind(device, &gst, &grates, None);
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut cp = enc.begin_compute_pass(&Default::default());
@@ -505,7 +505,90 @@ fn integrate_parity(
         &st.kind,
         &(0..st.len()).collect::<Vec<_>>(),
     );
+    // The start set: the leapfrog's half kick after KickDrift (`keep_half`), else untouched.
+    let got_start = read_state(ctx, &mut rb, &start, st);
+    let mut half = st.clone();
+    if stage == Stage::KickDrift && dt > 0.0 {
+        keep_half(&mut half, r, dt);
+    }
+    let all: Vec<usize> = (0..st.len()).collect();
+    let changed = if stage == Stage::KickDrift && dt > 0.0 {
+        &moving
+    } else {
+        &Vec::new()
+    };
+    let xs = |v: &[Vec2], k: usize| -> Vec<f32> { v.iter().map(|x| x[k]).collect() };
+    for k in 0..2 {
+        let (what_x, what_v) = (format!("{label} half pos"), format!("{label} half vel"));
+        check_close(
+            &what_x,
+            &xs(&got_start.pos, k),
+            &xs(&half.pos, k),
+            changed,
+            &st.id,
+            1e-5,
+        );
+        check_close(
+            &what_v,
+            &xs(&got_start.vel, k),
+            &xs(&half.vel, k),
+            changed,
+            &st.id,
+            1e-5,
+        );
+    }
+    check_close(
+        &format!("{label} half rho"),
+        &got_start.rho,
+        &half.rho,
+        changed,
+        &st.id,
+        1e-5,
+    );
+    for k in 0..4 {
+        let (g, c) = (comp(&got_start.stress, k), comp(&half.stress, k));
+        check_close(
+            &format!("{label} half stress"),
+            &g,
+            &c,
+            changed,
+            &st.id,
+            1e-5,
+        );
+    }
+    let unchanged: Vec<usize> = all.into_iter().filter(|i| !changed.contains(i)).collect();
+    check_bits(
+        &format!("{label} start pos"),
+        &got_start.pos,
+        &st.pos,
+        &unchanged,
+    );
+    check_bits(
+        &format!("{label} start vel"),
+        &got_start.vel,
+        &st.vel,
+        &unchanged,
+    );
+    check_bits(
+        &format!("{label} start rho"),
+        &got_start.rho,
+        &st.rho,
+        &unchanged,
+    );
+    check_bits(
+        &format!("{label} start stress"),
+        &got_start.stress,
+        &st.stress,
+        &unchanged,
+    );
 }
+
+const ALL_STAGES: [Stage; 4] = [
+    Stage::Predictor,
+    Stage::Corrector,
+    Stage::KickDrift,
+    Stage::Kick,
+];
 
 #[test]
 fn integrate_matches_cpu() {
@@ -524,7 +607,7 @@ fn integrate_matches_cpu() {
             rest.pressure[i] = tait_pressure(rest.rho[i], &p);
         }
     }
-    for stage in [Stage::Predictor, Stage::Corrector] {
+    for stage in ALL_STAGES {
         integrate_parity(
             &ctx,
             &p,
@@ -538,7 +621,7 @@ fn integrate_matches_cpu() {
     let mut st = st0.clone();
     let r = disturb(&p, &mut st, 33);
     for dt in [1e-4f32, 3.7e-5] {
-        for stage in [Stage::Predictor, Stage::Corrector] {
+        for stage in ALL_STAGES {
             integrate_parity(
                 &ctx,
                 &p,
@@ -550,7 +633,7 @@ fn integrate_matches_cpu() {
             );
         }
     }
-    for stage in [Stage::Predictor, Stage::Corrector] {
+    for stage in ALL_STAGES {
         integrate_parity(&ctx, &p, &st, &r, 0.0, stage, &format!("dt = 0 {stage:?}"));
     }
 }

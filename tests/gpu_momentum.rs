@@ -108,8 +108,8 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
     let gst = GpuParticles::upload(device, &p, st);
     let grid = GpuGrid::new(device, &passes, &p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, n);
-    let dbg = density.bind(device, &gst, &grid, &rates);
-    let mbg = mom.bind(device, &gst, &grid, &rates);
+    let dbg = density.bind(device, &gst, &grid, &rates, None);
+    let mbg = mom.bind(device, &gst, &grid, &rates, None);
     let all = |with_density: bool, with_momentum: bool| {
         let mut enc = device.create_command_encoder(&Default::default());
         grid.encode(&passes, &mut enc);

@@ -1,6 +1,7 @@
 //! The whole GPU step schedule (`GpuSolver`) against the CPU reference (`CpuSolver`) through
-//! `seepsph::sim::Solver`: one step field by field, 200 steps in aggregate (mass, kinetic
-//! energy, positions, time), bit-determinism of GPU runs (library and `seepsph run`),
+//! `seepsph::sim::Solver`, with both integrators: one step field by field, 200 steps in
+//! aggregate (mass, kinetic energy, positions, time), bit-determinism of GPU runs (library
+//! and `seepsph run`), the leapfrog's carried rates through the dt = 0 steps of a batch,
 //! landing on output times, and the command line's adapter choice and CPU fallback.
 //! Needs a wgpu adapter: without one every test fails with a message naming
 //! mesa-vulkan-drivers. Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe); set
@@ -14,7 +15,9 @@ use seepsph::case;
 use seepsph::cpu::CpuSolver;
 use seepsph::gpu::solver::GpuSolver;
 use seepsph::gpu::{ContextOptions, GpuContext};
-use seepsph::physics::{Params, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER};
+use seepsph::physics::{
+    Params, INTEGRATOR_LEAPFROG, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
+};
 use seepsph::sim;
 use seepsph::solver::Solver;
 use seepsph::state::State;
@@ -47,9 +50,18 @@ fn gpu_solver(params: Params, state: State) -> GpuSolver {
     }
 }
 
+/// The case's setup with the leapfrog (`leapfrog`) or as in the file.
+fn setup_with(name: &str, leapfrog: bool) -> (Params, State, f64) {
+    let (mut params, state, dx) = setup(name);
+    if leapfrog {
+        params.integrator = INTEGRATOR_LEAPFROG;
+    }
+    (params, state, dx)
+}
+
 /// Both solvers from the same initial state of a case.
-fn both(name: &str) -> (CpuSolver, GpuSolver, Params, f64) {
-    let (params, state, dx) = setup(name);
+fn both(name: &str, leapfrog: bool) -> (CpuSolver, GpuSolver, Params, f64) {
+    let (params, state, dx) = setup_with(name, leapfrog);
     let cpu = CpuSolver::new(params, state.clone());
     let gpu = gpu_solver(params, state);
     (cpu, gpu, params, dx)
@@ -119,8 +131,8 @@ fn eos_floors(p: &Params, dt: f64) -> (f64, f64) {
     (dp, dt * 5.6 * dp / (p.rho0_w as f64 * p.h as f64))
 }
 
-fn one_step(name: &str) {
-    let (mut cpu, mut gpu, params, _) = both(name);
+fn one_step(name: &str, leapfrog: bool) {
+    let (mut cpu, mut gpu, params, _) = both(name, leapfrog);
     let t0 = Instant::now();
     cpu.advance(INF, 1).unwrap();
     let tc = t0.elapsed();
@@ -152,12 +164,17 @@ fn one_step(name: &str) {
 
 #[test]
 fn one_step_matches_cpu_dam_break() {
-    one_step("dam_break.toml");
+    one_step("dam_break.toml", false);
+}
+
+#[test]
+fn one_leapfrog_step_matches_cpu_kodaka() {
+    one_step("kodaka2001.toml", true);
 }
 
 #[test]
 fn one_step_matches_cpu_kodaka() {
-    one_step("kodaka2001.toml");
+    one_step("kodaka2001.toml", false);
 }
 
 /// The kinds read back with the state are the GPU's own also in a case whose only
@@ -345,8 +362,8 @@ fn phase_sums(st: &State, p: &Params) -> [(usize, f64, f64); 2] {
     out
 }
 
-fn many_steps(name: &str, steps: u64) {
-    let (mut cpu, mut gpu, params, dx) = both(name);
+fn many_steps(name: &str, steps: u64, leapfrog: bool) {
+    let (mut cpu, mut gpu, params, dx) = both(name, leapfrog);
     let t0 = Instant::now();
     cpu.advance(INF, steps).unwrap();
     let tc = t0.elapsed();
@@ -425,12 +442,59 @@ fn many_steps(name: &str, steps: u64) {
 
 #[test]
 fn two_hundred_steps_dam_break() {
-    many_steps("dam_break.toml", 200);
+    many_steps("dam_break.toml", 200, false);
 }
 
 #[test]
 fn two_hundred_steps_kodaka() {
-    many_steps("kodaka2001.toml", 200);
+    many_steps("kodaka2001.toml", 200, false);
+}
+
+#[test]
+fn two_hundred_leapfrog_steps_dam_break() {
+    many_steps("dam_break.toml", 200, true);
+}
+
+#[test]
+fn two_hundred_leapfrog_steps_kodaka() {
+    many_steps("kodaka2001.toml", 200, true);
+}
+
+/// The leapfrog carries its rates from step to step; a batch records steps past the clock's
+/// target (dt = 0) whose evaluation must leave them alone (the gate of
+/// `gpu::util::ParticlePass`). Run A lands on t1 from a first batch of 64 recorded steps
+/// (most of them dt = 0); run B takes exactly the steps A needed, none past the target.
+/// Both then go on 150 steps: bit for bit the same.
+#[test]
+fn leapfrog_rates_survive_the_steps_past_the_target() {
+    let (params, state, _) = setup_with("kodaka2001.toml", true);
+    let mut a = gpu_solver(params, state.clone());
+    let t1 = 1e-3;
+    a.advance(t1, u64::MAX).unwrap();
+    let s1 = a.steps();
+    assert!(
+        s1 > 2 && s1 < 50,
+        "{s1} steps to t1: the first batch must record steps past it"
+    );
+    let mut b = gpu_solver(params, state);
+    b.advance(t1, s1).unwrap();
+    assert_eq!(b.steps(), s1);
+    assert_eq!(a.time().to_bits(), b.time().to_bits());
+    for g in [&mut a, &mut b] {
+        g.advance(INF, s1 + 150).unwrap();
+    }
+    let (sa, sb) = (a.snapshot(), b.snapshot());
+    assert!(
+        !sa.carried.is_empty(),
+        "the leapfrog's snapshot carries its rates"
+    );
+    let d = first_diff(&bits2(&sa.state.pos), &bits2(&sb.state.pos));
+    assert!(d.is_none(), "positions differ at index {d:?}");
+    assert!(
+        sa.carried == sb.carried,
+        "carried rates differ at byte {:?}",
+        first_diff(&sa.carried, &sb.carried)
+    );
 }
 
 fn bits2(v: &[glam::Vec2]) -> Vec<[u32; 2]> {
@@ -505,7 +569,7 @@ fn pass_timing_leaves_the_run_unchanged() {
         let make = || make_on(backend);
         let mut timed = make();
         timed.advance(INF, 30).unwrap();
-        let passes = seepsph::bench::pass_times(timed.as_mut(), 3, 1.0).unwrap();
+        let passes = seepsph::bench::pass_times(timed.as_mut(), &params, 3, 1.0).unwrap();
         let names: Vec<&str> = passes.iter().map(|p| p.pass.as_str()).collect();
         let expected: Vec<&str> = seepsph::solver::PASSES.iter().map(|p| p.0).collect();
         assert_eq!(names, expected, "{backend}: the passes timed");

@@ -210,6 +210,14 @@ fn gpu_resume_is_bit_identical() {
     resume_is_exact("gpu", 100, &["--vtk"]);
 }
 
+/// The leapfrog carries its rates from one step to the next: the checkpoint stores them.
+#[test]
+fn leapfrog_resume_is_bit_identical_on_both_backends() {
+    let lf = ["--set", "run.integrator=leapfrog"];
+    resume_is_exact("cpu", 170, &lf);
+    resume_is_exact("gpu", 100, &lf);
+}
+
 /// The checksum catches cut and flipped bytes, everywhere in the file.
 #[test]
 fn damaged_checkpoints_are_detected() {

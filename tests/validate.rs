@@ -12,11 +12,41 @@ fn opts(out: PathBuf, root: PathBuf) -> Options {
         quick: true,
         fine: false,
         root,
+        integrator: None,
+        cfl: None,
     }
 }
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `--integrator leapfrog` runs the case with one force evaluation per step, reports the
+/// choice, and the column still settles within the hydrostatic tolerance.
+#[test]
+fn hydrostatic_quick_with_the_leapfrog() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = opts(dir.path().join("v"), root());
+    o.integrator = Some("leapfrog".into());
+    let r = validate::run_cases(&["hydrostatic".into()], &o).expect("runs");
+    let c = &r.cases[0];
+    assert_eq!(c.status, "ok");
+    let l2 = &c.checks[0];
+    assert!(l2.measured > 0.0 && l2.measured <= 0.02, "{l2:?}");
+    assert!(c.pass, "{:?}", c.checks);
+    let j: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("v/validation.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(j["integrator"], "leapfrog");
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("v/hydrostatic/run/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        s["integrator"], "leapfrog",
+        "summary.json names the integrator"
+    );
 }
 
 #[test]

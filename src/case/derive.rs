@@ -5,7 +5,8 @@
 use super::{BulkModulus, CaseFile};
 use crate::physics::{
     drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER,
-    PERMEABILITY_CONSTANT, PERMEABILITY_KOZENY_CARMAN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
+    INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, PERMEABILITY_CONSTANT,
+    PERMEABILITY_KOZENY_CARMAN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
 };
 use bytemuck::Zeroable;
 
@@ -151,6 +152,11 @@ impl Params {
         p.n_particles = n_particles;
         p.gravity = case.gravity as f32;
         p.cfl = case.run.cfl as f32;
+        p.integrator = if case.run.integrator == "leapfrog" {
+            INTEGRATOR_LEAPFROG
+        } else {
+            INTEGRATOR_PREDICTOR_CORRECTOR
+        };
         p.tank_w = case.tank.width as f32;
         p.tank_h = case.tank.height as f32;
         if let Some(f) = case.inflow_spec() {

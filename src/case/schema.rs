@@ -288,6 +288,9 @@ pub struct Run {
     /// Courant number of the CFL time-step limit.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
+    /// "predictor_corrector" (two force evaluations per step) or "leapfrog" (one).
+    #[serde(default = "default_integrator")]
+    pub integrator: String,
     /// Refuse cases with more particles than this.
     #[serde(default = "default_max_particles")]
     pub max_particles: u64,
@@ -367,6 +370,9 @@ fn default_soil_walls() -> String {
 }
 fn default_output_interval() -> f64 {
     0.01
+}
+fn default_integrator() -> String {
+    "predictor_corrector".into()
 }
 fn default_cfl() -> f64 {
     0.2

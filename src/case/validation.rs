@@ -312,6 +312,13 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
     positive("run.output_interval", run.output_interval)?;
     non_negative("run.frame_every", run.frame_every)?;
     in_open("run.cfl", run.cfl, 0.0, 1.0, "")?;
+    if run.integrator != "predictor_corrector" && run.integrator != "leapfrog" {
+        return Err(bad(
+            "run.integrator",
+            format!("\"{}\"", run.integrator),
+            "must be \"predictor_corrector\" or \"leapfrog\"",
+        ));
+    }
     if let Some([a, b]) = case.diagnostics.level_probes {
         for (i, x) in [a, b].into_iter().enumerate() {
             if !(x.is_finite() && x > 0.0 && x < case.tank.width) {

@@ -166,6 +166,13 @@ pub struct ValidateArgs {
     /// sheet pile at 5 mm: about 2.5 h here), beyond the default's 30-minute budget.
     #[arg(long)]
     pub fine: bool,
+    /// Run every case with this integrator (`run.integrator`; default: as in the case files).
+    #[arg(long, value_parser = ["predictor_corrector", "leapfrog"])]
+    pub integrator: Option<String>,
+    /// Run every case with this Courant number (`run.cfl`, 0 < cfl < 1; default: as in the
+    /// case files), e.g. to find the largest stable one (scripts/cfl_limit.sh).
+    #[arg(long)]
+    pub cfl: Option<f64>,
 }
 
 /// `seepsph render`.

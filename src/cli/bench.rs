@@ -53,6 +53,7 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
         for &b in &backends {
             let setup = sim::setup(&c);
             let n = setup.state.len();
+            let params = setup.params;
             let mut solver = match make_solver(b, &gpu.options(), setup.params, setup.state) {
                 Ok(s) => s,
                 Err(e) => {
@@ -60,12 +61,13 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let measured =
-                seepsph::bench::measure(solver.as_mut(), dx, n, steps).and_then(|mut r| {
+            let measured = seepsph::bench::measure(solver.as_mut(), &params, dx, n, steps)
+                .and_then(|mut r| {
                     if passes {
                         let step_s = r.wall_s / r.steps.max(1) as f64;
                         r.passes = seepsph::bench::pass_times(
                             solver.as_mut(),
+                            &params,
                             seepsph::bench::PASS_REPS,
                             step_s,
                         )?;

@@ -90,6 +90,8 @@ pub fn validate(a: ValidateArgs) -> ExitCode {
         quick: a.quick,
         fine: a.fine,
         root: PathBuf::from("."),
+        integrator: a.integrator,
+        cfl: a.cfl,
     };
     match validate::run_cases(&a.names, &opts) {
         Ok(r) => {

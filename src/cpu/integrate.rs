@@ -1,10 +1,13 @@
-//! Predictor-corrector time integration (eqs. 31-35), in the standard form of Monaghan
+//! Time integration (eqs. 31-35) in the two schemes of `solver::schedule`, with the EOS and
+//! the caps after each stage. The predictor-corrector in the standard form of Monaghan
 //! (1989, J. Comput. Phys. 82, the paper's ref. 23), since eq. 33's position update is
 //! garbled in the text:
 //!   predictor:  phi^{n+1/2} = phi^n + dt/2 F(y^n),         x^{n+1/2} = x^n + dt/2 u^n
-//!   corrector:  phi^{n+1/2} = phi^n + dt/2 F(y^{n+1/2}),   x^{n+1/2} = x^n + dt/2 u^{n+1/2}
-//!   final:      phi^{n+1} = 2 phi^{n+1/2} - phi^n
-//! for phi in (v, rho, S); u is the velocity a particle moves with: v, or for water its
+//!   corrector:  phi^{n+1}   = phi^n + dt F(y^{n+1/2}),     x^{n+1}   = x^n + dt u^{n+1/2}
+//! for phi in (v, rho, S); the leapfrog's KickDrift writes the corrector's formula with F^n
+//! (the predicted state) and `keep_half` keeps phi^n + dt/2 F^n in the start state, which
+//! its Kick finishes with dt/2 F* (the GPU's integrate does both of KickDrift in one pass).
+//! u is the velocity a particle moves with: v, or for water its
 //! transport velocity from the stage's n and v_s (`solver::transport`), stored as `vel_adv`.
 //! After each stage the EOS gives the pressures (32, 35) and the soil stress is returned to
 //! the Mohr-Coulomb cap. The kinematic density `rho_kin` takes the same rate as rho and
@@ -50,7 +53,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                         s[c] = sn[c] + half * ds[c];
                     }
                 }
-                Stage::Corrector => {
+                Stage::Corrector | Stage::KickDrift => {
                     let v_half = n.vel[i] + a * half;
                     *x = n.pos[i] + transport_velocity(v_half, t) * dt;
                     *v = n.vel[i] + a * dt;
@@ -58,6 +61,16 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                     *rho_k = n.rho_kin[i] + dt * r.drho[i];
                     for c in 0..4 {
                         s[c] = sn[c] + dt * ds[c];
+                    }
+                }
+                Stage::Kick => {
+                    // From the half kick at x^{n+1}: the position stays.
+                    *v = n.vel[i] + a * half;
+                    *x = n.pos[i];
+                    *rho = n.rho[i] + half * r.drho[i];
+                    *rho_k = n.rho_kin[i] + half * r.drho[i];
+                    for c in 0..4 {
+                        s[c] = sn[c] + half * ds[c];
                     }
                 }
             }
@@ -72,7 +85,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                 *rho = rho.max(p.rho0_s);
             }
         });
-    if stage == Stage::Corrector {
+    if stage == Stage::Corrector || stage == Stage::Kick {
         // The erosion law at the end of the step, on the final density and the gradient of
         // the corrector's rates.
         out.kind
@@ -86,4 +99,35 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
             });
     }
     eos_all(out, p);
+}
+
+/// The leapfrog's half kick, kept in the start state `n` after `integrate(KickDrift)` read
+/// it: phi^{n+1/2} = phi^n + dt/2 F^n at x^{n+1} (the same x as KickDrift's), no EOS, no
+/// caps (it is no state; the Kick finishes it).
+pub fn keep_half(n: &mut State, r: &Rates, dt: f32) {
+    let half = 0.5 * dt;
+    n.pos
+        .par_iter_mut()
+        .zip(n.vel.par_iter_mut())
+        .zip(n.vel_adv.par_iter_mut())
+        .zip(n.rho.par_iter_mut())
+        .zip(n.rho_kin.par_iter_mut())
+        .zip(n.stress.par_iter_mut())
+        .zip(n.kind.par_iter())
+        .enumerate()
+        .for_each(|(i, ((((((x, v), u), rho), rho_k), s), &k))| {
+            if !is_mobile(k) {
+                return;
+            }
+            let t = r.transport[i];
+            let v_half = *v + r.acc[i] * half;
+            *x += transport_velocity(v_half, t) * dt;
+            *v = v_half;
+            *u = transport_velocity(v_half, t);
+            *rho += half * r.drho[i];
+            *rho_k += half * r.drho[i];
+            for (sc, dc) in s.iter_mut().zip(r.dstress[i]) {
+                *sc += half * dc;
+            }
+        });
 }

@@ -7,10 +7,14 @@
 //!   grid -> density_strain_rate -> stress_rate -> momentum -> time_step ->
 //!   integrate(Predictor) -> grid -> density_strain_rate -> stress_rate -> momentum ->
 //!   integrate(Corrector)
+//! or (leapfrog, `solver::schedule`, the rates carried from the step before)
+//!   [grid -> soil_filter ->] time_step -> integrate(KickDrift), keep_half -> grid ->
+//!   density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
 //! with the EOS and the Mohr-Coulomb return at the end of each integrate. The step itself
 //! is `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.
 
 pub mod density;
+pub mod driver;
 pub mod filter;
 pub mod grid;
 pub mod inflow;
@@ -20,8 +24,10 @@ pub mod solver;
 pub mod stress;
 pub mod timestep;
 
-pub use solver::{cpu_advance, CpuSolver};
+pub use driver::cpu_advance;
+pub use solver::CpuSolver;
 
+use crate::solver::Carried;
 use glam::Vec2;
 
 /// Rates and per-stage auxiliaries of every particle.
@@ -54,5 +60,39 @@ impl Rates {
             acc: vec![Vec2::ZERO; n],
             seep: vec![0.0; n],
         }
+    }
+}
+
+impl Rates {
+    /// Reorder like `State::permute`.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let old = std::mem::take(v);
+            v.extend(order.iter().map(|&i| old[i as usize]));
+        }
+        apply(&mut self.drho, order);
+        apply(&mut self.grad_v, order);
+        apply(&mut self.pore_p, order);
+        apply(&mut self.transport, order);
+        apply(&mut self.dstress, order);
+        apply(&mut self.acc, order);
+        apply(&mut self.seep, order);
+    }
+
+    /// The rates the leapfrog carries to the next step.
+    pub fn carried(&self) -> Carried {
+        Carried {
+            acc: self.acc.clone(),
+            drho: self.drho.clone(),
+            dstress: self.dstress.clone(),
+            transport: self.transport.clone(),
+        }
+    }
+
+    /// Rates holding `c` (the others zero, as the next evaluation rewrites them).
+    pub fn from_carried(c: Carried) -> Rates {
+        let mut r = Rates::new(c.len());
+        (r.acc, r.drho, r.dstress, r.transport) = (c.acc, c.drho, c.dstress, c.transport);
+        r
     }
 }

@@ -1,15 +1,14 @@
 //! The CPU step: `CpuSolver` runs the passes of `cpu::*` in the order of the module doc of
-//! `cpu` (the twin of `gpu::solver::GpuSolver`), checks every state, and implements the
-//! backend-neutral `Solver` for the run loop.
+//! `cpu` (the twin of `gpu::solver::GpuSolver`) for the case's integrator
+//! (`solver::schedule`), checks every state, and implements the backend-neutral `Solver`
+//! for the run loop.
 
 use super::{density, filter, inflow, integrate, momentum, stress, timestep, Rates};
-use crate::output::checkpoint::SolverSnapshot;
-use crate::output::Adapter;
 use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
-    check_state, dt_floor, flow, is_filter_step, phases, InflowState, Phases, Solver, Stage,
-    StepError,
+    check_state, dt_floor, flow, is_filter_step, leapfrog, phases, Carried, InflowState, Phases,
+    Stage, StepError,
 };
 use crate::state::State;
 
@@ -19,9 +18,13 @@ pub const REORDER_EVERY: u64 = 50;
 pub struct CpuSolver {
     pub params: Params,
     pub state: State,
-    /// State at the start of the step (y^n), kept for the corrector.
+    /// State at the start of the step (y^n), kept for the corrector; the leapfrog keeps its
+    /// half kick there.
     start: State,
     pub rates: Rates,
+    /// Leapfrog: `rates` hold F^n for the next step (false before the first step and after
+    /// a restore without carried rates: the step evaluates them first).
+    rates_ready: bool,
     pub grid: Grid,
     pub time: f64,
     pub steps: u64,
@@ -46,6 +49,7 @@ impl CpuSolver {
             start: state.clone(),
             state,
             rates: Rates::new(n),
+            rates_ready: false,
             grid: Grid::default(),
             time: 0.0,
             steps: 0,
@@ -98,8 +102,9 @@ impl CpuSolver {
         vec![t_grid, t_density, t_stress, t_momentum, t_dt, t_int]
     }
 
-    /// One predictor-corrector step; the time step is chosen from the rates at y^n, capped
-    /// by `dt_cap` (to land on output times). Returns the dt used.
+    /// One step of the case's integrator; the time step is chosen from the rates at y^n
+    /// (the leapfrog's carried F^n), capped by `dt_cap` (to land on output times). Returns
+    /// the dt used.
     pub fn step(&mut self, dt_cap: f64) -> Result<f32, StepError> {
         let p = self.params;
         if flow::active(&p) {
@@ -117,19 +122,54 @@ impl CpuSolver {
             self.grid.build(&self.state.pos, &self.state.kind, &p);
             let order = self.grid.cell_order();
             self.state.permute(&order);
+            if self.rates_ready {
+                self.rates.permute(&order);
+            }
         }
-        self.grid.build(&self.state.pos, &self.state.kind, &p);
-        if is_filter_step(self.steps, &p) {
-            // The filter moves no particle: the grid stays valid for the rates.
-            filter::soil_filter(&mut self.state, &self.grid, &p);
+        let (dt, capped) = if leapfrog(&p) {
+            self.leapfrog_stages(dt_cap)?
+        } else {
+            self.predictor_corrector_stages(dt_cap)?
+        };
+        self.time += if capped { dt_cap } else { dt as f64 };
+        self.steps += 1;
+        self.last_dt = dt;
+        if capped {
+            self.dt_min_landing = self.dt_min_landing.min(dt);
+        } else {
+            self.dt_min = self.dt_min.min(dt);
         }
-        Self::rates_on_grid(&self.state, &self.grid, &p, &mut self.rates);
-        let dt_limit = timestep::time_step(&self.state, &self.rates, &p, self.phases);
+        self.dt_max = self.dt_max.max(dt);
+        // Not `self.check()`: with `Solver` in scope that resolves to the trait method.
+        CpuSolver::check(self)?;
+        Ok(dt)
+    }
+
+    /// The time step from the rates `rates` hold, capped by `dt_cap`: (dt, whether capped).
+    fn choose_dt(&self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let dt_limit = timestep::time_step(&self.state, &self.rates, &self.params, self.phases);
         self.check_dt(dt_limit)?;
         // A step shortened to land on an output time or t_end advances the clock by exactly
         // the remaining time (f64), so no sliver of f32 rounding is left for another step.
         let capped = (dt_cap as f32) < dt_limit;
-        let dt = if capped { dt_cap as f32 } else { dt_limit };
+        Ok((if capped { dt_cap as f32 } else { dt_limit }, capped))
+    }
+
+    /// Filter the soil on the steps `is_filter_step` picks. The filter moves no particle:
+    /// the grid stays valid for the rates.
+    fn filter_if_due(&mut self) {
+        if is_filter_step(self.steps, &self.params) {
+            filter::soil_filter(&mut self.state, &self.grid, &self.params);
+        }
+    }
+
+    /// Predictor and corrector: y^n -> y^{n+1}, two evaluations of the rates.
+    fn predictor_corrector_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let p = self.params;
+        self.grid.build(&self.state.pos, &self.state.kind, &p);
+        self.filter_if_due();
+        Self::rates_on_grid(&self.state, &self.grid, &p, &mut self.rates);
+        let (dt, capped) = self.choose_dt(dt_cap)?;
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
         // does not write (boundary positions, held soil) keep their y^n values.
         self.start.clone_from(&self.state);
@@ -150,18 +190,44 @@ impl CpuSolver {
             &p,
             &mut self.state,
         );
-        self.time += if capped { dt_cap } else { dt as f64 };
-        self.steps += 1;
-        self.last_dt = dt;
-        if capped {
-            self.dt_min_landing = self.dt_min_landing.min(dt);
-        } else {
-            self.dt_min = self.dt_min.min(dt);
+        Ok((dt, capped))
+    }
+
+    /// Kick-drift-kick: y^n and F^n -> y^{n+1} and F^{n+1}, one evaluation of the rates
+    /// (`solver::schedule`).
+    fn leapfrog_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let p = self.params;
+        if !self.rates_ready {
+            Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+            self.rates_ready = true;
         }
-        self.dt_max = self.dt_max.max(dt);
-        // Not `self.check()`: with `Solver` in scope that resolves to the trait method.
-        CpuSolver::check(self)?;
-        Ok(dt)
+        if is_filter_step(self.steps, &p) {
+            self.grid.build(&self.state.pos, &self.state.kind, &p);
+            self.filter_if_due();
+        }
+        let (dt, capped) = self.choose_dt(dt_cap)?;
+        // `state` becomes the predicted y* at x^{n+1}, `start` the half kick; the Kick
+        // finishes `state` from `start` with F* = F(y*).
+        self.start.clone_from(&self.state);
+        integrate::integrate(
+            &self.start,
+            &self.rates,
+            dt,
+            Stage::KickDrift,
+            &p,
+            &mut self.state,
+        );
+        integrate::keep_half(&mut self.start, &self.rates, dt);
+        Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+        integrate::integrate(
+            &self.start,
+            &self.rates,
+            dt,
+            Stage::Kick,
+            &p,
+            &mut self.state,
+        );
+        Ok((dt, capped))
     }
 
     /// Stop at the first non-finite value or particle outside the tank (plus its walls).
@@ -215,6 +281,16 @@ impl CpuSolver {
         })
     }
 
+    /// The rates the leapfrog carries, for a checkpoint (empty for the predictor-corrector
+    /// and before the first step).
+    pub fn carried_bytes(&self) -> Vec<u8> {
+        if leapfrog(&self.params) && self.rates_ready {
+            self.rates.carried().to_bytes()
+        } else {
+            Vec::new()
+        }
+    }
+
     /// The clock of this solver for a checkpoint: [last_dt, dt_min, dt_max, dt_min_landing]
     /// as f32 bytes.
     pub fn clock_bytes(&self) -> Vec<u8> {
@@ -231,6 +307,7 @@ impl CpuSolver {
         time: f64,
         steps: u64,
         clock: &[u8],
+        carried: &[u8],
     ) -> Result<(), String> {
         // 12 bytes: a checkpoint from before dt_min_landing was kept apart.
         if clock.len() != 16 && clock.len() != 12 {
@@ -251,84 +328,15 @@ impl CpuSolver {
         self.dt_min_landing = c.get(3).copied().unwrap_or(f32::INFINITY);
         self.phases = phases(&state);
         self.start = state.clone();
-        self.rates = Rates::new(state.len());
+        self.rates_ready = !carried.is_empty();
+        self.rates = if self.rates_ready {
+            Rates::from_carried(Carried::from_bytes(carried, state.len())?)
+        } else {
+            Rates::new(state.len())
+        };
         self.state = state;
         self.time = time;
         self.steps = steps;
         Ok(())
-    }
-}
-
-fn cpu_restore(s: &mut CpuSolver, snap: &SolverSnapshot) -> Result<(), String> {
-    if snap.backend != "cpu" {
-        return Err(format!(
-            "the checkpoint was written by the {} backend; resume it there",
-            snap.backend
-        ));
-    }
-    s.restore_parts(snap.state.clone(), snap.time, snap.steps, &snap.clock)?;
-    s.inflow = InflowState::from_counters(&snap.counters)?;
-    Ok(())
-}
-
-/// Steps of a CPU solver towards `target` (see `Solver::advance`).
-pub fn cpu_advance(s: &mut CpuSolver, target: f64, max_steps: u64) -> Result<(), StepError> {
-    while s.time < target && s.steps < max_steps && !crate::interrupt::requested() {
-        s.step(target - s.time)?;
-    }
-    Ok(())
-}
-
-impl Solver for CpuSolver {
-    fn advance(&mut self, target: f64, max_steps: u64) -> Result<(), StepError> {
-        cpu_advance(self, target, max_steps)
-    }
-    fn time(&self) -> f64 {
-        self.time
-    }
-    fn steps(&self) -> u64 {
-        self.steps
-    }
-    fn dt_stats(&self) -> (f64, f64, f64) {
-        (self.dt_min as f64, self.dt_max as f64, self.last_dt as f64)
-    }
-    fn dt_min_landing(&self) -> Option<f64> {
-        self.dt_min_landing
-            .is_finite()
-            .then_some(self.dt_min_landing as f64)
-    }
-    fn state(&mut self) -> &State {
-        &self.state
-    }
-    fn check(&mut self) -> Result<(), StepError> {
-        CpuSolver::check(self)
-    }
-    fn flow(&mut self) -> InflowState {
-        self.inflow
-    }
-    fn backend(&self) -> &'static str {
-        "cpu"
-    }
-    fn adapter(&self) -> Adapter {
-        Adapter {
-            name: format!("cpu (rayon, {} threads)", rayon::current_num_threads()),
-            backend: "cpu".into(),
-        }
-    }
-    fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
-        Ok(CpuSolver::pass_times(self, reps))
-    }
-    fn snapshot(&mut self) -> SolverSnapshot {
-        SolverSnapshot {
-            backend: "cpu".into(),
-            state: self.state.clone(),
-            time: self.time,
-            steps: self.steps,
-            clock: self.clock_bytes(),
-            counters: bytemuck::cast_slice(&[self.inflow]).to_vec(),
-        }
-    }
-    fn restore(&mut self, snap: &SolverSnapshot) -> Result<(), String> {
-        cpu_restore(self, snap)
     }
 }

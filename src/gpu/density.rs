@@ -7,7 +7,8 @@ use super::shader;
 use super::util::ParticlePass;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 kind, 6 start, 7 sorted
-/// (read); 8 drho, 9 grad_v, 10 pore_p, 11 transport (write). `vel` holds (v, u).
+/// (read); 8 drho, 9 grad_v, 10 pore_p, 11 transport (write); 12 the gate
+/// (`util::ParticlePass`). `vel` holds (v, u).
 pub struct DensityStrainRate {
     pub pass: ParticlePass,
 }
@@ -25,6 +26,7 @@ impl DensityStrainRate {
         st: &GpuParticles,
         grid: &GpuGrid,
         out: &GpuRates,
+        gate: Option<&wgpu::Buffer>,
     ) -> wgpu::BindGroup {
         self.pass.bind(
             device,
@@ -42,6 +44,7 @@ impl DensityStrainRate {
                 &out.pore_p,
                 &out.transport,
             ],
+            gate,
         )
     }
 

@@ -46,6 +46,7 @@ impl SoilFilter {
                 &out.pressure,
                 &out.stress,
             ],
+            None,
         )
     }
 

@@ -1,9 +1,10 @@
-//! Predictor-corrector integration with the equations of state and the Mohr-Coulomb return
-//! in the same pass (shaders/integrate.wgsl), the GPU twin of `cpu::integrate::integrate`
-//! followed by `solver::eos_all`. Reads y^n (`start`) and the rates, writes `out`
-//! (another `GpuParticles`: ping-pong); dt comes from the clock (`timestep::Clock`, bound
-//! as a uniform). Every particle's out fields are written: walls, pile and held soil (and
-//! every particle when dt = 0) are copied from `start`.
+//! Integration in both schemes of `solver::schedule` with the equations of state and the
+//! Mohr-Coulomb return in the same pass (shaders/integrate.wgsl), the GPU twin of
+//! `cpu::integrate::integrate` followed by `solver::eos_all` (and, in the leapfrog's
+//! KickDrift, `cpu::integrate::keep_half`, written into `start`). Reads y^n (`start`) and
+//! the rates, writes `out` (another `GpuParticles`: ping-pong); dt comes from the clock
+//! (`timestep::Clock`, bound as a uniform). Every particle's out fields are written: walls,
+//! pile and held soil (and every particle when dt = 0) are copied from `start`.
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::grid::params_uniform_size;
@@ -15,24 +16,35 @@ use super::util::{
 };
 pub use crate::solver::Stage;
 
-/// The WGSL `Stage` uniform: 0 predictor, 1 corrector.
-fn stage_code(stage: Stage) -> [u32; 4] {
+/// The stages in the order of their WGSL codes (`Stage` uniform: 0 predictor, 1
+/// corrector, 2 kick-drift, 3 kick).
+pub const STAGES: [Stage; 4] = [
+    Stage::Predictor,
+    Stage::Corrector,
+    Stage::KickDrift,
+    Stage::Kick,
+];
+
+fn stage_index(stage: Stage) -> usize {
     match stage {
-        Stage::Predictor => [0, 0, 0, 0],
-        Stage::Corrector => [1, 0, 0, 0],
+        Stage::Predictor => 0,
+        Stage::Corrector => 1,
+        Stage::KickDrift => 2,
+        Stage::Kick => 3,
     }
 }
 
 /// Bindings: 0 params, 1 stage, 2 clock (uniforms); start 3 pos, 4 vel, 5 rho, 6 pressure,
-/// 7 stress (read), 8 kind (read and written: the erosion law); rates 9 drho, 10 dstress,
+/// 7 stress (read; pos, vel, rho and stress written by KickDrift: the half kick), 8 kind
+/// (read and written: the erosion law); rates 9 drho, 10 dstress,
 /// 11 acc, 17 seep, 18 transport (read); out 12 pos, 13 vel, 14 rho, 15 pressure, 16 stress
 /// (write). 16 storage buffers.
 pub struct Integrate {
     pub wg: u32,
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
-    /// Stage uniforms, [predictor, corrector].
-    pub stages: [wgpu::Buffer; 2],
+    /// Stage uniforms, in the order of `STAGES`.
+    pub stages: [wgpu::Buffer; 4],
 }
 
 /// Storage buffers the pass binds (the most of any pass).
@@ -46,17 +58,17 @@ impl Integrate {
             uniform_entry(1, 16),
             uniform_entry(2, clock_size()),
         ];
-        entries.extend((3..=7).map(|b| storage_entry(b, true)));
+        entries.extend((3..=7).map(|b| storage_entry(b, b == 6)));
         entries.push(storage_entry(8, false));
         entries.extend((9..=11).map(|b| storage_entry(b, true)));
         entries.extend((12..=16).map(|b| storage_entry(b, false)));
         entries.push(storage_entry(17, true));
         entries.push(storage_entry(18, true));
         let (layout, pipeline) = compute_pipeline(device, &module, "integrate", &entries);
-        let stages = [
-            uniform_init(device, "stage predictor", &stage_code(Stage::Predictor)),
-            uniform_init(device, "stage corrector", &stage_code(Stage::Corrector)),
-        ];
+        let stages = STAGES.map(|stage| {
+            let code = [stage_index(stage) as u32, 0, 0, 0];
+            uniform_init(device, &format!("stage {stage:?}"), &code)
+        });
         Integrate {
             wg,
             layout,
@@ -76,10 +88,7 @@ impl Integrate {
         rates: &GpuRates,
         out: &GpuParticles,
     ) -> wgpu::BindGroup {
-        let stage_buf = match stage {
-            Stage::Predictor => &self.stages[0],
-            Stage::Corrector => &self.stages[1],
-        };
+        let stage_buf = &self.stages[stage_index(stage)];
         bind_group(
             device,
             "integrate",

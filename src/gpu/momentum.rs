@@ -14,7 +14,8 @@ use super::util::ParticlePass;
 pub const STORAGE_BINDINGS: u32 = 13;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 stress, 6 kind, 7 start,
-/// 8 sorted, 9 grad_v, 10 pore_p, 11 transport (read); 12 acc, 13 seep (write).
+/// 8 sorted, 9 grad_v, 10 pore_p, 11 transport (read); 12 acc, 13 seep (write); 14 the gate
+/// (`util::ParticlePass`).
 pub struct Momentum {
     pub pass: ParticlePass,
 }
@@ -32,6 +33,7 @@ impl Momentum {
         st: &GpuParticles,
         grid: &GpuGrid,
         rates: &GpuRates,
+        gate: Option<&wgpu::Buffer>,
     ) -> wgpu::BindGroup {
         self.pass.bind(
             device,
@@ -51,6 +53,7 @@ impl Momentum {
                 &rates.acc,
                 &rates.seep,
             ],
+            gate,
         )
     }
 

@@ -1,10 +1,17 @@
 //! The step schedule on the GPU: the same passes in the same order as `cpu::CpuSolver::step`,
 //! with the whole state kept on the device.
 //!
-//! Two particle sets ping-pong: with y^n in set k and o = 1 - k, one step records
+//! Two particle sets ping-pong: with y^n in set k and o = 1 - k, one predictor-corrector
+//! step records
 //!   [inflow(k) |] grid(k) | [filter(k -> o), copy o -> k |] density(k) stress(k) momentum(k) timestep(k) integrate(Predictor, k -> o)
 //!   grid(o) | density(o) stress(o) momentum(o) integrate(Corrector, k -> o)
-//! and y^{n+1} is in set o. Every bind group is built once. Steps are recorded in batches
+//! and a leapfrog step (`solver::schedule`; the rates F^n are those of the step before,
+//! evaluated first only in the first step and after a restore without carried rates)
+//!   [inflow(k) |] [grid(k) | density(k) stress(k) momentum(k) |] [grid(k) | filter(k -> o), copy o -> k |]
+//!   timestep(k) integrate(KickDrift, k -> o, half kick into k) | grid(o) |
+//!   density(o) stress(o) momentum(o), gated by the clock | integrate(Kick, k -> o)
+//! and y^{n+1} is in set o. The gate (`util::ParticlePass`) keeps the carried rates through
+//! the dt = 0 steps a batch records past its target. Every bind group is built once. Steps are recorded in batches
 //! into one command encoder; between batches only the 64-byte clock is read back, and the
 //! particle state only when the run loop asks for it (output times), through reused staging
 //! buffers. The non-finite / left-the-tank check runs on each read-back state.
@@ -25,15 +32,15 @@ use super::density::DensityStrainRate;
 use super::filter::SoilFilter;
 use super::grid::{GpuGrid, GridPasses};
 use super::inflow::Inflow;
-use super::integrate::{Integrate, Stage};
+use super::integrate::{Integrate, STAGES};
 use super::momentum::Momentum;
 use super::shader::WG_PARTICLES;
 use super::stress::StressRate;
 use super::timestep::{Clock, TimeStep};
 use super::util::Readback;
 use crate::physics::Params;
-use crate::solver::is_filter_step;
 use crate::solver::{flow, InflowState};
+use crate::solver::{is_filter_step, leapfrog};
 use crate::solver::{phases, StepError};
 
 use crate::state::State;
@@ -59,6 +66,8 @@ struct RateGroups {
     density: wgpu::BindGroup,
     stress: wgpu::BindGroup,
     momentum: wgpu::BindGroup,
+    /// density, stress, momentum gated by the clock (the leapfrog's evaluation).
+    gated: [wgpu::BindGroup; 3],
     timestep: wgpu::BindGroup,
 }
 
@@ -72,8 +81,11 @@ pub struct GpuSolver {
     rates: GpuRates,
     clock_buf: wgpu::Buffer,
     rate_groups: [RateGroups; 2],
-    /// integrate bind groups [k][stage]: start = set k, out = set 1 - k.
-    integrate_groups: [[wgpu::BindGroup; 2]; 2],
+    /// integrate bind groups [k][stage, in the order of `STAGES`]: start = set k, out =
+    /// set 1 - k.
+    integrate_groups: [[wgpu::BindGroup; 4]; 2],
+    /// Leapfrog: the rates hold F^n for the next step (`cpu::CpuSolver`'s twin flag).
+    rates_ready: bool,
     /// inflow bind groups [k], acting on set k.
     inflow_groups: Option<[wgpu::BindGroup; 2]>,
     /// filter bind groups [k]: reads set k, writes set 1 - k.
@@ -136,14 +148,22 @@ impl GpuSolver {
         let rates = GpuRates::new(device, n);
         let clock = Clock::new(&params, phases(&state));
         let clock_buf = clock.buffer(device);
-        let rate_groups = [0, 1].map(|k| RateGroups {
-            density: passes.density.bind(device, &sets[k], &grids[k], &rates),
-            stress: passes.stress.bind(device, &sets[k], &rates),
-            momentum: passes.momentum.bind(device, &sets[k], &grids[k], &rates),
-            timestep: passes.timestep.bind(device, &sets[k], &rates, &clock_buf),
+        let rate_groups = [0, 1].map(|k| {
+            let (st, grid, gate) = (&sets[k], &grids[k], Some(&clock_buf));
+            RateGroups {
+                density: passes.density.bind(device, st, grid, &rates, None),
+                stress: passes.stress.bind(device, st, &rates, None),
+                momentum: passes.momentum.bind(device, st, grid, &rates, None),
+                gated: [
+                    passes.density.bind(device, st, grid, &rates, gate),
+                    passes.stress.bind(device, st, &rates, gate),
+                    passes.momentum.bind(device, st, grid, &rates, gate),
+                ],
+                timestep: passes.timestep.bind(device, st, &rates, &clock_buf),
+            }
         });
         let integrate_groups = [0, 1].map(|k| {
-            [Stage::Predictor, Stage::Corrector].map(|stage| {
+            STAGES.map(|stage| {
                 passes
                     .integrate
                     .bind(device, stage, &clock_buf, &sets[k], &rates, &sets[1 - k])
@@ -182,6 +202,7 @@ impl GpuSolver {
             clock_buf,
             rate_groups,
             integrate_groups,
+            rates_ready: false,
             inflow_groups,
             filter_groups,
             flow,
@@ -203,10 +224,8 @@ impl GpuSolver {
         self.passes.momentum.encode(pass, &g.momentum, self.n);
     }
 
-    /// Record one whole step with y^n in set k; `filter`: the step starts with the soil
-    /// filter.
-    fn record_step(&self, encoder: &mut wgpu::CommandEncoder, k: usize, filter: bool) {
-        let o = 1 - k;
+    /// Record the inflow on set k, if the case has one.
+    fn record_inflow(&self, encoder: &mut wgpu::CommandEncoder, k: usize) {
         if let (Some(f), Some(groups)) = (&self.passes.inflow, &self.inflow_groups) {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("inflow"),
@@ -214,7 +233,10 @@ impl GpuSolver {
             });
             f.encode(&mut pass, &groups[k], self.n);
         }
-        self.grids[k].encode(&self.passes.grid, encoder);
+    }
+
+    /// Record the soil filter of set k (its grid built), when `filter`.
+    fn record_filter(&self, encoder: &mut wgpu::CommandEncoder, k: usize, filter: bool) {
         if let (true, Some(f), Some(groups)) = (filter, &self.passes.filter, &self.filter_groups) {
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -223,8 +245,27 @@ impl GpuSolver {
                 });
                 f.encode(&mut pass, &groups[k], self.n);
             }
-            f.copy_back(encoder, &self.sets[o], &self.sets[k]);
+            f.copy_back(encoder, &self.sets[1 - k], &self.sets[k]);
         }
+    }
+
+    /// Record one whole step with y^n in set k; `filter`: the step starts with the soil
+    /// filter; `prologue`: (leapfrog) the rates of set k are evaluated first.
+    fn record_step(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        k: usize,
+        filter: bool,
+        prologue: bool,
+    ) {
+        if leapfrog(&self.params) {
+            self.record_leapfrog_step(encoder, k, filter, prologue);
+            return;
+        }
+        let o = 1 - k;
+        self.record_inflow(encoder, k);
+        self.grids[k].encode(&self.passes.grid, encoder);
+        self.record_filter(encoder, k, filter);
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("predictor"),
@@ -249,6 +290,54 @@ impl GpuSolver {
             .encode(&mut pass, &self.integrate_groups[k][1], self.n);
     }
 
+    /// The leapfrog's step (module doc).
+    fn record_leapfrog_step(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        k: usize,
+        filter: bool,
+        prologue: bool,
+    ) {
+        let o = 1 - k;
+        self.record_inflow(encoder, k);
+        if prologue {
+            self.grids[k].encode(&self.passes.grid, encoder);
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("leapfrog prologue"),
+                timestamp_writes: None,
+            });
+            self.record_rates(&mut pass, k);
+        }
+        if filter {
+            self.grids[k].encode(&self.passes.grid, encoder);
+            self.record_filter(encoder, k, filter);
+        }
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("kick-drift"),
+                timestamp_writes: None,
+            });
+            self.passes
+                .timestep
+                .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
+            self.passes
+                .integrate
+                .encode(&mut pass, &self.integrate_groups[k][2], self.n);
+        }
+        self.grids[o].encode(&self.passes.grid, encoder);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("kick"),
+            timestamp_writes: None,
+        });
+        let [density, stress, momentum] = &self.rate_groups[o].gated;
+        self.passes.density.encode(&mut pass, density, self.n);
+        self.passes.stress.encode(&mut pass, stress, self.n);
+        self.passes.momentum.encode(&mut pass, momentum, self.n);
+        self.passes
+            .integrate
+            .encode(&mut pass, &self.integrate_groups[k][3], self.n);
+    }
+
     /// Record and submit `count` steps (the clock stops them at its target), then read the
     /// clock back. A lost device, an out-of-memory or a validation error is returned.
     fn run_batch(&mut self, count: u64) -> Result<(), StepError> {
@@ -264,7 +353,9 @@ impl GpuSolver {
         let first = self.clock.steps as u64;
         for i in 0..count {
             let filter = is_filter_step(first + i, &self.params);
-            self.record_step(&mut encoder, self.current, filter);
+            let prologue = leapfrog(&self.params) && !self.rates_ready;
+            self.record_step(&mut encoder, self.current, filter, prologue);
+            self.rates_ready = true;
             self.current = 1 - self.current;
         }
         self.ctx.queue.submit([encoder.finish()]);

@@ -6,7 +6,8 @@ use super::buffers::{GpuParticles, GpuRates};
 use super::shader;
 use super::util::ParticlePass;
 
-/// Bindings: 0 params (uniform), 1 stress, 2 kind, 3 grad_v (read), 4 dstress (write).
+/// Bindings: 0 params (uniform), 1 stress, 2 kind, 3 grad_v (read), 4 dstress (write), 5 the
+/// gate (`util::ParticlePass`).
 pub struct StressRate {
     pub pass: ParticlePass,
 }
@@ -24,6 +25,7 @@ impl StressRate {
         device: &wgpu::Device,
         st: &GpuParticles,
         rates: &GpuRates,
+        gate: Option<&wgpu::Buffer>,
     ) -> wgpu::BindGroup {
         self.pass.bind(
             device,
@@ -34,6 +36,7 @@ impl StressRate {
                 &rates.grad_v,
                 &rates.dstress,
             ],
+            gate,
         )
     }
 

@@ -250,14 +250,24 @@ impl Readback {
 }
 
 /// The pipeline of a gather or per-particle pass: binding 0 the Params uniform, then `reads`
-/// read-only storage buffers, then `writes` read-write ones, in binding order. The pass types
-/// (density, stress, momentum) wrap one and name their buffers in `bind`.
+/// read-only storage buffers, then `writes` read-write ones, in binding order, then the gate
+/// (a `Clock` uniform: the pass writes nothing when its dt is 0). The pass types (density,
+/// stress, momentum) wrap one and name their buffers in `bind`.
+///
+/// Why the gate: the leapfrog carries its rates from one step to the next, and the steps a
+/// batch records past the clock's target (dt = 0, `gpu::solver`) must leave them as they
+/// are; the leapfrog's evaluation binds the clock as its gate. Every other binding takes
+/// `open_gate` (dt = 1), so the pass always runs.
 pub struct ParticlePass {
     pub wg: u32,
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
     label: &'static str,
+    open_gate: wgpu::Buffer,
 }
+
+/// Byte offset of `dt` in the WGSL `Clock` (t_hi, t_lo, target_hi, target_lo, dt, ...).
+const CLOCK_DT_OFFSET: usize = 16;
 
 impl ParticlePass {
     /// `pass_source` is the pass's own WGSL, composed with common.wgsl here; `entry` is its
@@ -274,22 +284,39 @@ impl ParticlePass {
         let mut entries = vec![uniform_entry(0, super::grid::params_uniform_size())];
         entries.extend((1..=reads).map(|b| storage_entry(b, true)));
         entries.extend((reads + 1..=reads + writes).map(|b| storage_entry(b, false)));
+        let clock_size = super::timestep::clock_size();
+        entries.push(uniform_entry(reads + writes + 1, clock_size));
         let (layout, pipeline) = compute_pipeline(device, &module, entry, &entries);
+        let mut open = vec![0u8; clock_size as usize];
+        open[CLOCK_DT_OFFSET..CLOCK_DT_OFFSET + 4].copy_from_slice(&1.0f32.to_le_bytes());
+        let open_gate = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("open gate"),
+            contents: &open,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
         ParticlePass {
             wg,
             layout,
             pipeline,
             label: entry,
+            open_gate,
         }
     }
 
-    /// Bind `buffers` at bindings 0, 1, 2, ... (the Params uniform first).
-    pub fn bind(&self, device: &wgpu::Device, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-        let entries: Vec<(u32, &wgpu::Buffer)> = buffers
+    /// Bind `buffers` at bindings 0, 1, 2, ... (the Params uniform first), then `gate` (the
+    /// clock) or, with None, the open gate.
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        buffers: &[&wgpu::Buffer],
+        gate: Option<&wgpu::Buffer>,
+    ) -> wgpu::BindGroup {
+        let mut entries: Vec<(u32, &wgpu::Buffer)> = buffers
             .iter()
             .enumerate()
             .map(|(k, &b)| (k as u32, b))
             .collect();
+        entries.push((buffers.len() as u32, gate.unwrap_or(&self.open_gate)));
         bind_group(device, self.label, &self.layout, &entries)
     }
 

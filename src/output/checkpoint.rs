@@ -7,7 +7,7 @@
 //! | 8 | magic `SEEPCKPT` |
 //! | 4 | format version (`VERSION`) |
 //! | 8 | body length L |
-//! | L | body: run spec (JSON), frame cursor (JSON), backend, time (f64 bits), step, particle arrays in solver order (pos, vel, rho, stress, pressure, kind, id, pos0, vel_adv, rho_kin), the backend's clock bytes, solver counters (u32), the run loop's cursor |
+//! | L | body: run spec (JSON), frame cursor (JSON), backend, time (f64 bits), step, particle arrays in solver order (pos, vel, rho, stress, pressure, kind, id, pos0, vel_adv, rho_kin), the backend's clock bytes, solver counters (u32), the integrator's carried rates (`solver::Carried`, empty for the predictor-corrector), the run loop's cursor |
 //! | 4 | CRC-32 (crc32fast) of everything before it |
 //!
 //! Floating-point values are stored as their bits, so a restored run continues bit for bit.
@@ -20,7 +20,7 @@ use glam::Vec2;
 use std::path::{Path, PathBuf};
 
 pub const MAGIC: &[u8; 8] = b"SEEPCKPT";
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 /// Checkpoints kept in a run folder (the newest ones).
 pub const KEEP: usize = 2;
 /// Default wall-clock interval between checkpoints, s (`run --checkpoint-every`).
@@ -40,6 +40,9 @@ pub struct SolverSnapshot {
     pub clock: Vec<u8>,
     /// Solver counters (e.g. inflow/outflow state); empty for solvers without any.
     pub counters: Vec<u32>,
+    /// The rates the integrator carries from one step to the next (`solver::Carried` as
+    /// bytes: the leapfrog's); empty for the predictor-corrector.
+    pub carried: Vec<u8>,
 }
 
 /// Where the run loop stood at the checkpoint.
@@ -161,6 +164,7 @@ impl Checkpoint {
         w.pod(&st.rho_kin);
         w.bytes(&s.clock);
         w.pod(&s.counters);
+        w.bytes(&s.carried);
         let c = &self.cursor;
         w.f64(c.next_out);
         w.f64(c.next_frame);
@@ -236,6 +240,7 @@ impl Checkpoint {
             return Err("counters are not whole u32s".into());
         }
         let counters: Vec<u32> = bytemuck::pod_collect_to_vec(cb);
+        let carried = r.bytes()?.to_vec();
         let cursor = LoopCursor {
             next_out: r.f64()?,
             next_frame: r.f64()?,
@@ -257,6 +262,7 @@ impl Checkpoint {
                 steps,
                 clock,
                 counters,
+                carried,
             },
             cursor,
         })

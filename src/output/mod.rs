@@ -233,6 +233,11 @@ pub struct Summary {
     pub t_end: f64,
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
+    /// wall_s / t_end: what a simulated second costs (0 before the first step).
+    pub wall_s_per_simulated_s: f64,
+    /// `run.integrator`, and its force evaluations (momentum passes) per step.
+    pub integrator: String,
+    pub force_evaluations_per_step: u32,
     /// Smallest and largest dt [s]; `dt_min` leaves out the steps shortened to land on an
     /// output time, whose smallest is `dt_min_landing` (null when none was).
     pub dt_min: f64,

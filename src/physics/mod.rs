@@ -148,6 +148,9 @@ pub struct Params {
     pub load_x1: f32,
     /// `SOIL_WALLS_NO_SLIP` or `SOIL_WALLS_FREE_SLIP` (`soil_wall_velocity`).
     pub soil_walls: u32,
+    /// `INTEGRATOR_PREDICTOR_CORRECTOR` or `INTEGRATOR_LEAPFROG` (`solver::schedule`); the
+    /// hosts read it to order a step's passes, no shader does.
+    pub integrator: u32,
 }
 
 /// The surface load's acceleration on a particle of kind k at x (`case::load`): the soil's
@@ -175,6 +178,10 @@ pub const PERMEABILITY_KOZENY_CARMAN: u32 = 1;
 /// or only against motion into them (the velocity along them is the soil's own).
 pub const SOIL_WALLS_NO_SLIP: u32 = 0;
 pub const SOIL_WALLS_FREE_SLIP: u32 = 1;
+/// `Params::integrator`: two force evaluations per step (Monaghan 1989's predictor-corrector)
+/// or one (kick-drift-kick leapfrog), `solver::schedule`.
+pub const INTEGRATOR_PREDICTOR_CORRECTOR: u32 = 0;
+pub const INTEGRATOR_LEAPFROG: u32 = 1;
 
 /// The velocity a wall particle of kind `kj` at `xj` has in the strain rate of a soil
 /// particle moving at `vi`. No slip: at rest. Free slip, for the tank's walls and floor (not

@@ -44,6 +44,13 @@ pub(super) fn summary(
         } else {
             0.0
         },
+        wall_s_per_simulated_s: if solver.time() > 0.0 {
+            (wall_before + wall) / solver.time()
+        } else {
+            0.0
+        },
+        integrator: case.run.integrator.clone(),
+        force_evaluations_per_step: crate::solver::force_evaluations(opts.params),
         dt_min: if steps > 0 && dt_min.is_finite() {
             dt_min
         } else {

@@ -1,11 +1,25 @@
-//! The order of a step, shared by both backends: the two stages of the predictor-corrector,
-//! the passes a step calls (as `bench --passes` reports them), and the steps that filter
-//! the soil first.
+//! The order of a step, shared by both backends: the integrators and their stages, the
+//! passes a step calls (as `bench --passes` reports them), the steps that filter the soil
+//! first, and the rates the leapfrog carries from one step to the next.
+//!
+//! Predictor-corrector (Monaghan 1989, eqs. 31-35), two force evaluations F per step:
+//!   F(y^n) -> dt -> Predictor: y^{n+1/2} -> F(y^{n+1/2}) -> Corrector: y^{n+1}
+//! Leapfrog, kick-drift-kick (velocity Verlet; Bui et al. 2008 for soil), one F per step,
+//! with F^n = F(y*^n) carried from the end of the previous step:
+//!   dt from F^n -> KickDrift: x^{n+1} = x^n + dt u(v^n + dt/2 a^n), and for phi in
+//!   (v, rho, rho_kin, S) the half kick phi^{n+1/2} = phi^n + dt/2 F^n kept, the predicted
+//!   phi* = phi^n + dt F^n written -> F* = F(x^{n+1}, phi*) -> Kick: phi^{n+1} =
+//!   phi^{n+1/2} + dt/2 F*; F* is the next step's F^n.
+//! The predicted phi* is where the velocity-dependent terms (artificial viscosity, viscous
+//! stress, drag, the Jaumann rotation) and the pressure are read; the EOS, the
+//! Mohr-Coulomb return and the caps act on phi* and phi^{n+1}, as on both stages of the
+//! predictor-corrector; the half kick is no state and takes none of them.
 
-use crate::physics::Params;
+use crate::physics::{Params, INTEGRATOR_LEAPFROG};
+use glam::Vec2;
 
 /// The passes of a step as `pass_times` (both backends) reports them, with the number of
-/// calls one step makes of each (the module doc's order).
+/// calls one predictor-corrector step makes of each (the module doc's order).
 pub const PASSES: [(&str, u32); 6] = [
     ("grid", 2),
     ("density_strain_rate", 2),
@@ -15,15 +29,101 @@ pub const PASSES: [(&str, u32); 6] = [
     ("integrate", 2),
 ];
 
+/// `PASSES` with the calls per step of the case's integrator: the leapfrog evaluates the
+/// rates (grid, density, stress, momentum) once and integrates twice.
+pub fn passes(p: &Params) -> [(&'static str, u32); 6] {
+    let mut out = PASSES;
+    if leapfrog(p) {
+        for (name, calls) in out.iter_mut() {
+            if *name != "integrate" {
+                *calls = 1;
+            }
+        }
+    }
+    out
+}
+
+/// Force evaluations (momentum passes) per step.
+pub fn force_evaluations(p: &Params) -> u32 {
+    if leapfrog(p) {
+        1
+    } else {
+        2
+    }
+}
+
+pub fn leapfrog(p: &Params) -> bool {
+    p.integrator == INTEGRATOR_LEAPFROG
+}
+
 /// Which stage: the predictor starts from y^n with F(y^n); the corrector starts from y^n
-/// with F(y^{n+1/2}) and finishes the step.
+/// with F(y^{n+1/2}) and finishes the step. The leapfrog's KickDrift starts from y^n with
+/// F^n, writes the predicted state and keeps the half kick in its start state; its Kick
+/// starts from the half kick with F* and finishes the step (module doc).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Stage {
     Predictor,
     Corrector,
+    KickDrift,
+    Kick,
 }
 
 /// Whether the step that starts after `steps` completed steps filters first.
 pub fn is_filter_step(steps: u64, p: &Params) -> bool {
     p.filter_every > 0 && steps > 0 && steps.is_multiple_of(p.filter_every as u64)
+}
+
+/// The rates the leapfrog carries between steps (what its KickDrift and the time step
+/// read), per particle in the solver's order; a checkpoint stores them so that a resumed
+/// run continues bit for bit. Empty for the predictor-corrector, which recomputes its
+/// rates from the state.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Carried {
+    pub acc: Vec<Vec2>,
+    pub drho: Vec<f32>,
+    pub dstress: Vec<[f32; 4]>,
+    pub transport: Vec<[f32; 4]>,
+}
+
+/// f32s per particle in `Carried::to_bytes`.
+const CARRIED_F32: usize = 11;
+
+impl Carried {
+    pub fn len(&self) -> usize {
+        self.drho.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.drho.is_empty()
+    }
+
+    /// The arrays one after another (acc, drho, dstress, transport), f32 bits.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(self.len() * CARRIED_F32 * 4);
+        b.extend_from_slice(bytemuck::cast_slice(&self.acc));
+        b.extend_from_slice(bytemuck::cast_slice(&self.drho));
+        b.extend_from_slice(bytemuck::cast_slice(&self.dstress));
+        b.extend_from_slice(bytemuck::cast_slice(&self.transport));
+        b
+    }
+
+    /// The inverse of `to_bytes` for `n` particles.
+    pub fn from_bytes(b: &[u8], n: usize) -> Result<Carried, String> {
+        if b.len() != n * CARRIED_F32 * 4 {
+            return Err(format!(
+                "carried rates of {} bytes in the checkpoint, expected {} for {n} particles",
+                b.len(),
+                n * CARRIED_F32 * 4
+            ));
+        }
+        let (acc, rest) = b.split_at(n * 8);
+        let (drho, rest) = rest.split_at(n * 4);
+        let (dstress, transport) = rest.split_at(n * 16);
+        Ok(Carried {
+            acc: bytemuck::pod_collect_to_vec(acc),
+            drho: bytemuck::pod_collect_to_vec(drho),
+            dstress: bytemuck::pod_collect_to_vec(dstress),
+            transport: bytemuck::pod_collect_to_vec(transport),
+        })
+    }
 }

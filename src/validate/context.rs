@@ -37,6 +37,7 @@ impl Ctx<'_> {
         let path = self.path(file);
         let mut c = case::load(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         edit(&mut c);
+        self.apply_overrides(&mut c);
         case::validate(&c).map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(c)
     }
@@ -56,10 +57,21 @@ impl Ctx<'_> {
             .map_err(|e| format!("{}: {e}", path.display()))?;
         edit(&mut t)?;
         let text = toml::to_string(&t).map_err(|e| format!("{}: {e}", path.display()))?;
-        let c = case::parse(&text, &path.display().to_string())
+        let mut c = case::parse(&text, &path.display().to_string())
             .map_err(|e| format!("{}: {e}", path.display()))?;
+        self.apply_overrides(&mut c);
         case::validate(&c).map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(c)
+    }
+
+    /// `--integrator` and `--cfl` on a loaded case (validated with it).
+    fn apply_overrides(&self, c: &mut CaseFile) {
+        if let Some(i) = &self.opts.integrator {
+            c.run.integrator = i.clone();
+        }
+        if let Some(cfl) = self.opts.cfl {
+            c.run.cfl = cfl;
+        }
     }
 
     pub fn reference(&self, file: &str) -> PathBuf {

@@ -43,6 +43,10 @@ pub struct Options {
     pub fine: bool,
     /// Folder holding `cases/` and `reference/` (the repository root).
     pub root: PathBuf,
+    /// `--integrator`: every case's `run.integrator` set to this (None: as in the files).
+    pub integrator: Option<String>,
+    /// `--cfl`: every case's `run.cfl` set to this (None: as in the files).
+    pub cfl: Option<f64>,
 }
 
 type CaseFn = fn(&Ctx) -> Result<CaseOutcome, String>;
@@ -187,6 +191,11 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
         date: utc_now(),
         quick: opts.quick,
         fine: opts.fine && !opts.quick,
+        integrator: opts
+            .integrator
+            .clone()
+            .unwrap_or_else(|| "as in the case files".into()),
+        cfl: opts.cfl,
         backend: requested,
         seepsph_version: env!("CARGO_PKG_VERSION").into(),
         passed,

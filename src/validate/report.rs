@@ -115,6 +115,10 @@ pub struct Report {
     pub date: String,
     pub quick: bool,
     pub fine: bool,
+    /// `--integrator`, or "as in the case files".
+    pub integrator: String,
+    /// `--cfl`; null: as in the case files.
+    pub cfl: Option<f64>,
     pub backend: Backend,
     pub seepsph_version: String,
     pub cases: Vec<CaseReport>,

@@ -133,6 +133,10 @@ impl Solver for GpuSolver {
 
     fn snapshot(&mut self) -> crate::output::checkpoint::SolverSnapshot {
         self.read_state();
+        let carried = match self.read_carried() {
+            Ok(c) => c,
+            Err(e) => panic!("reading the GPU's carried rates back failed: {e}"),
+        };
         let mut clock = bytemuck::bytes_of(&self.clock).to_vec();
         clock.extend_from_slice(&self.target.to_bits().to_le_bytes());
         crate::output::checkpoint::SolverSnapshot {
@@ -142,6 +146,7 @@ impl Solver for GpuSolver {
             steps: self.steps(),
             clock,
             counters: bytemuck::cast_slice(&[self.flow]).to_vec(),
+            carried,
         }
     }
 
@@ -164,7 +169,7 @@ impl Solver for GpuSolver {
         let target = f64::from_bits(u64::from_le_bytes(
             snap.clock[size..].try_into().map_err(|_| "clock target")?,
         ));
-        self.restore_state(&snap.state, clock, target)?;
+        self.restore_state(&snap.state, clock, target, &snap.carried)?;
         self.restore_flow(&snap.counters)
     }
 

@@ -1,13 +1,12 @@
 //! The GPU solver's host side of the state: reading the particle state back (checked, with
-//! faults reported as `StepError::Gpu`), restoring a checkpoint's state and counters, and
-//! timing each pass alone (`bench --passes`).
+//! faults reported as `StepError::Gpu`), restoring a checkpoint's state, counters and
+//! carried rates, and timing each pass alone (`bench --passes`).
 
 use super::GpuSolver;
 use crate::gpu::buffers::{GpuParticles, GpuRates};
 use crate::gpu::timestep::Clock;
 use crate::physics::{KIND_IDLE, KIND_WATER};
-use crate::solver::InflowState;
-use crate::solver::StepError;
+use crate::solver::{leapfrog, Carried, InflowState, StepError};
 
 use crate::state::State;
 
@@ -162,14 +161,16 @@ impl GpuSolver {
     }
 
     /// Continue from a checkpointed state: both particle sets get `state`, the clock and
-    /// the f64 landing target are restored as they were. A step reads only y^n (set
-    /// `current`), the clock and rates it computes itself, so the continuation is
+    /// the f64 landing target are restored as they were, and the leapfrog's rates from
+    /// `carried` (empty: evaluated first). A step reads only y^n (set `current`), the
+    /// clock and the rates it computes itself or carries, so the continuation is
     /// bit-identical to the uninterrupted run.
     pub fn restore_state(
         &mut self,
         state: &State,
         clock: Clock,
         target: f64,
+        carried: &[u8],
     ) -> Result<(), String> {
         if state.len() != self.n as usize {
             return Err(format!(
@@ -189,6 +190,15 @@ impl GpuSolver {
             q.write_buffer(&set.stress, 0, bytemuck::cast_slice(&state.stress));
             q.write_buffer(&set.kind, 0, bytemuck::cast_slice(&state.kind));
         }
+        self.rates_ready = !carried.is_empty();
+        if self.rates_ready {
+            let c = Carried::from_bytes(carried, state.len())?;
+            let r = &self.rates;
+            q.write_buffer(&r.acc, 0, bytemuck::cast_slice(&c.acc));
+            q.write_buffer(&r.drho, 0, bytemuck::cast_slice(&c.drho));
+            q.write_buffer(&r.dstress, 0, bytemuck::cast_slice(&c.dstress));
+            q.write_buffer(&r.transport, 0, bytemuck::cast_slice(&c.transport));
+        }
         clock.write(q, &self.clock_buf);
         q.submit([]);
         self.clock = clock;
@@ -205,6 +215,37 @@ impl GpuSolver {
         if let Err(e) = self.try_read_state() {
             panic!("reading the GPU state back failed: {e}");
         }
+    }
+
+    /// The rates the leapfrog carries, as checkpoint bytes (empty for the predictor-corrector
+    /// and before the first step).
+    pub(super) fn read_carried(&mut self) -> Result<Vec<u8>, StepError> {
+        if !(leapfrog(&self.params) && self.rates_ready) {
+            return Ok(Vec::new());
+        }
+        let n = self.n as usize;
+        let (device, queue, r) = (&self.ctx.device, &self.ctx.queue, &self.rates);
+        let read = |rb: &mut crate::gpu::util::Readback, b: &wgpu::Buffer, size: usize| {
+            rb.try_read::<u8>(device, queue, b, n * size)
+        };
+        let rb = &mut self.readback;
+        let parts = [
+            read(rb, &r.acc, 8),
+            read(rb, &r.drho, 4),
+            read(rb, &r.dstress, 16),
+            read(rb, &r.transport, 16),
+        ];
+        let mut out = Vec::with_capacity(n * 44);
+        for part in parts {
+            match part {
+                Ok(b) => out.extend_from_slice(&b),
+                Err(e) => {
+                    self.fault_check(Some(e))?;
+                    unreachable!("fault_check returns the error it is given")
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// The rates buffers (tests).
