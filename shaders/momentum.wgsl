@@ -8,6 +8,9 @@
 // acc = the acceleration including gravity; zero for walls, pile and held soil. seep = the
 // upward local hydraulic gradient (n_i/k_i) [sum_a V_a (v_a - v_i) W_ia]_y on soil-phase
 // particles, for the erosion law; zero for the other kinds. Sediment moves as soil.
+// The drag reads its velocities from `vel_drag`: `vel` itself, except in the leapfrog's
+// evaluation, where it is the half kick's v^{n+1/2} (solver::schedule: the drag then stays
+// stable up to twice the explicit limit, as in the predictor-corrector).
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
@@ -24,11 +27,13 @@
 @group(0) @binding(10) var<storage, read> pore_p: array<f32>;
 // [n, v_s.x, v_s.y, f/n_soil] at water particles (solver::transport).
 @group(0) @binding(11) var<storage, read> transport: array<vec4<f32>>;
-@group(0) @binding(12) var<storage, read_write> acc_out: array<vec2<f32>>;
-@group(0) @binding(13) var<storage, read_write> seep_out: array<f32>;
+// (v, u) of the velocities the drag acts on (see above).
+@group(0) @binding(12) var<storage, read> vel_drag: array<vec4<f32>>;
+@group(0) @binding(13) var<storage, read_write> acc_out: array<vec2<f32>>;
+@group(0) @binding(14) var<storage, read_write> seep_out: array<f32>;
 // The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
 // writes nothing, so the rates the leapfrog carries stay.
-@group(0) @binding(14) var<uniform> gate: Clock;
+@group(0) @binding(15) var<uniform> gate: Clock;
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
@@ -79,6 +84,7 @@ fn water_acc(i: u32) -> vec2<f32> {
     let p = params;
     let xi = pos[i];
     let vi = vel[i].xy;
+    let vdi = vel_drag[i].xy;
     let rho_i = rho[i].x;
     let p_i = pressure[i];
     let ir2 = 1.0 / (rho_i * rho_i);
@@ -136,7 +142,7 @@ fn water_acc(i: u32) -> vec2<f32> {
                 let rj = rho[j];
                 let d_j = drag_coefficient(skeleton_porosity(rj.y, p), p);
                 let vol = p.mass_s / rj.y;
-                drag = drag + (vi - vel[j].xy) * (vol * wendland_w(r2, p) * d_j);
+                drag = drag + (vdi - vel_drag[j].xy) * (vol * wendland_w(r2, p) * d_j);
             }
         }
     }
@@ -147,6 +153,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
     let p = params;
     let xi = pos[i];
     let vi = vel[i].xy;
+    let vdi = vel_drag[i].xy;
     let rho_i = rho[i].y;
     let n_i = skeleton_porosity(rho[i].y, p);
     let d_i = drag_coefficient(n_i, p);
@@ -215,7 +222,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
                 // Equal and opposite to the water's drag on its water mass n_a m.
                 let t = transport[j];
                 let s_a = drag_scale(t) * soil_drag_share(t.x, n_i, p);
-                drag = drag + (vel[j].xy - vi) * (vol * wendland_w(r2, p) * s_a);
+                drag = drag + (vel_drag[j].xy - vdi) * (vol * wendland_w(r2, p) * s_a);
             } else if is_boundary(kj) {
                 // The pore pressure continued hydrostatically into the wall.
                 pore = pore + g * (p.mass_w * p.gravity * d.y);

@@ -508,7 +508,7 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
         let groups = [
             density.bind(device, &gst, &grid, &rates, gate),
             stress.bind(device, &gst, &rates, gate),
-            momentum.bind(device, &gst, &grid, &rates, gate),
+            momentum.bind(device, &gst, &grid, &rates, None, gate),
         ];
         let mut enc = device.create_command_encoder(&Default::default());
         grid.encode(&grid_passes, &mut enc);

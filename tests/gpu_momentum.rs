@@ -109,7 +109,7 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
     let grid = GpuGrid::new(device, &passes, &p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, n);
     let dbg = density.bind(device, &gst, &grid, &rates, None);
-    let mbg = mom.bind(device, &gst, &grid, &rates, None);
+    let mbg = mom.bind(device, &gst, &grid, &rates, None, None);
     let all = |with_density: bool, with_momentum: bool| {
         let mut enc = device.create_command_encoder(&Default::default());
         grid.encode(&passes, &mut enc);
@@ -173,7 +173,7 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
     let cpu_rates_ms = t.elapsed().as_secs_f64() * 1e3;
     let t = Instant::now();
     for _ in 0..reps {
-        momentum(st, &g, &p, &mut cpu);
+        momentum(st, &st.vel, &g, &p, &mut cpu);
     }
     let cpu_m_ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
     eprintln!(

@@ -152,6 +152,27 @@ fn a_loosened_layer_passes_the_flux_of_its_porosity() {
     }
 }
 
+/// The leapfrog at the explicit drag limit: at k = 1e-4 m/s the drag sets dt (2.4e-5 s
+/// against the CFL's 4.1e-5 s), where its relaxation rate times dt is 1. With the drag on
+/// the predicted velocity the relative velocity's amplification is 1 there and the layer
+/// blew up (the flagship at cfl 0.3 did); on the half kick's velocity
+/// (`solver::schedule`) it is stable and the flux is Darcy's.
+#[test]
+fn the_leapfrog_holds_darcys_flux_at_the_drag_limit() {
+    let text = std::fs::read_to_string("cases/darcy_column.toml")
+        .unwrap()
+        .replace("permeability = 1.0e-2", "permeability = 1.0e-4")
+        .replace("[run]", "[run]\nintegrator = \"leapfrog\"");
+    let (c, solver) = solver_for(&text);
+    let p = &solver.params;
+    let drag_limit = p.rho0_w / p.drag_w;
+    assert!(
+        drag_limit < p.cfl * p.h / p.c_w,
+        "the drag must set dt: {drag_limit:e}"
+    );
+    darcy_flux_check(&c, solver, 1e-4);
+}
+
 /// Run `solver` (a darcy_column) for 0.3 s and check the flux crossing the layer's interior
 /// against k i.
 fn darcy_flux_check(c: &case::CaseFile, mut solver: CpuSolver, k: f64) {

@@ -101,9 +101,13 @@ fn print_check(c: &CaseFile, path: &Path) {
         d.dt_initial, d.dt_cfl, d.dt_viscous, d.dt_drag
     );
     let est = (c.run.t_end / d.dt_initial).ceil();
+    let evals = seepsph::solver::force_evaluations(&setup.params);
     println!(
-        "run             t_end = {} s: about {est:.0} steps at dt0",
-        c.run.t_end
+        "run             t_end = {} s: about {est:.0} steps at dt0, {} ({evals} force \
+         evaluation{} per step)",
+        c.run.t_end,
+        c.run.integrator,
+        if evals == 1 { "" } else { "s" }
     );
     let counts = setup.state.counts();
     let list: Vec<String> = KIND_NAMES

@@ -20,6 +20,9 @@
 //! the stress divergence (rho0/rho)^2 short, so the soil sank under its own weight and carried
 //! loads with too much stress (docs/model.md "Soil volumes").
 //!
+//! The drag reads its velocities from `drag_vel`: the state's own, except in the leapfrog's
+//! evaluation, where they are the half kick's v^{n+1/2} (`solver::schedule`).
+//!
 //! The soil pass also gives the upward local hydraulic gradient on each soil-phase particle,
 //! i_up = (n / k) [sum_a V_a (v_a - v_i) W_ia]_y (Darcy: n (v_w - v_s) = k i), which the
 //! erosion law reads (`physics::erosion_step`). Eroded soil (sediment) moves as soil with
@@ -76,7 +79,7 @@ pub fn viscous_stress(l: [f32; 4], mu: f32) -> [f32; 3] {
     ]
 }
 
-fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
+fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
     let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho[i];
@@ -118,7 +121,7 @@ fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
             // eq. 25 with soil particle j's own n/k (its porosity follows its skeleton).
             let d_j = drag_coefficient(skeleton_porosity(st.rho_kin[j], p), p);
             let vol = p.mass_s / st.rho_kin[j];
-            drag += (vi - st.vel[j]) * (vol * wendland_w(r2, p) * d_j);
+            drag += (dv[i] - dv[j]) * (vol * wendland_w(r2, p) * d_j);
         }
     });
     a - drag * (drag_scale(r.transport[i]) / rho_i)
@@ -126,7 +129,7 @@ fn water_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
 
 /// Acceleration of soil-phase particle i (gravity not included) and the upward local
 /// hydraulic gradient on it.
-fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
+fn soil_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
     let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho_kin[i];
@@ -184,7 +187,7 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
             // scaled by `drag_scale`; `soil_drag_share`).
             let t = r.transport[j];
             let s_a = drag_scale(t) * soil_drag_share(t[0], n_i, p);
-            drag += (st.vel[j] - vi) * (vol * wendland_w(r2, p) * s_a);
+            drag += (dv[j] - dv[i]) * (vol * wendland_w(r2, p) * s_a);
         } else if is_boundary(kj) {
             // The pore pressure continued hydrostatically into the wall.
             pore += g * (p.mass_w * p.gravity * d.y);
@@ -199,7 +202,9 @@ fn soil_acc(i: usize, st: &State, grid: &Grid, p: &Params, r: &Rates) -> (Vec2, 
     )
 }
 
-pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
+/// The accelerations and the erosion's gradient of every particle; the drag on the
+/// velocities `drag_vel` (module doc).
+pub fn momentum(st: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, r: &mut Rates) {
     let gvec = Vec2::new(0.0, -p.gravity);
     let mut acc = std::mem::take(&mut r.acc);
     let mut seep = std::mem::take(&mut r.seep);
@@ -208,9 +213,9 @@ pub fn momentum(st: &State, grid: &Grid, p: &Params, r: &mut Rates) {
         .enumerate()
         .for_each(|(i, (a, s))| {
             (*a, *s) = match st.kind[i] {
-                KIND_WATER => (water_acc(i, st, grid, p, r) + gvec, 0.0),
+                KIND_WATER => (water_acc(i, st, drag_vel, grid, p, r) + gvec, 0.0),
                 k if is_soil_phase(k) => {
-                    let (a, s) = soil_acc(i, st, grid, p, r);
+                    let (a, s) = soil_acc(i, st, drag_vel, grid, p, r);
                     let load = Vec2::new(0.0, -load_acceleration(k, st.pos[i], p));
                     (a + gvec + load, s)
                 }

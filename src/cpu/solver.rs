@@ -11,6 +11,7 @@ use crate::solver::{
     Stage, StepError,
 };
 use crate::state::State;
+use glam::Vec2;
 
 /// Steps between reorderings of the particles into cell order.
 pub const REORDER_EVERY: u64 = 50;
@@ -65,14 +66,15 @@ impl CpuSolver {
     /// All rates of `state` (grid, density, strain rate, stress rate, momentum).
     pub fn compute_rates(state: &State, grid: &mut Grid, p: &Params, rates: &mut Rates) {
         grid.build(&state.pos, &state.kind, p);
-        Self::rates_on_grid(state, grid, p, rates);
+        Self::rates_on_grid(state, &state.vel, grid, p, rates);
     }
 
-    /// The rates of `state` with `grid` already built on its positions.
-    fn rates_on_grid(state: &State, grid: &Grid, p: &Params, rates: &mut Rates) {
+    /// The rates of `state` with `grid` already built on its positions, the drag on the
+    /// velocities `drag_vel`.
+    fn rates_on_grid(state: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, rates: &mut Rates) {
         density::density_strain_rate(state, grid, p, rates);
         stress::stress_rate(state, p, rates);
-        momentum::momentum(state, grid, p, rates);
+        momentum::momentum(state, drag_vel, grid, p, rates);
     }
 
     /// Mean wall time [s] of each pass of a step (`PASSES`), each run alone `reps` times on
@@ -93,7 +95,7 @@ impl CpuSolver {
         let t_grid = timed(&mut || grid.build(&st.pos, &st.kind, &p));
         let t_density = timed(&mut || density::density_strain_rate(st, grid, &p, rates));
         let t_stress = timed(&mut || stress::stress_rate(st, &p, rates));
-        let t_momentum = timed(&mut || momentum::momentum(st, grid, &p, rates));
+        let t_momentum = timed(&mut || momentum::momentum(st, &st.vel, grid, &p, rates));
         let mut dt = 0.0;
         let t_dt = timed(&mut || dt = timestep::time_step(st, rates, &p, self.phases));
         let dt = if dt.is_finite() { dt } else { 0.0 };
@@ -168,7 +170,13 @@ impl CpuSolver {
         let p = self.params;
         self.grid.build(&self.state.pos, &self.state.kind, &p);
         self.filter_if_due();
-        Self::rates_on_grid(&self.state, &self.grid, &p, &mut self.rates);
+        Self::rates_on_grid(
+            &self.state,
+            &self.state.vel,
+            &self.grid,
+            &p,
+            &mut self.rates,
+        );
         let (dt, capped) = self.choose_dt(dt_cap)?;
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
         // does not write (boundary positions, held soil) keep their y^n values.
@@ -218,7 +226,15 @@ impl CpuSolver {
             &mut self.state,
         );
         integrate::keep_half(&mut self.start, &self.rates, dt);
-        Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+        // The drag on the half kick's velocities (`solver::schedule`).
+        self.grid.build(&self.state.pos, &self.state.kind, &p);
+        Self::rates_on_grid(
+            &self.state,
+            &self.start.vel,
+            &self.grid,
+            &p,
+            &mut self.rates,
+        );
         integrate::integrate(
             &self.start,
             &self.rates,

@@ -1,21 +1,22 @@
 //! Momentum of water and soil (shaders/momentum.wgsl), the GPU twin of
 //! `cpu::momentum::momentum`: reads the state, the grid and the density pass's `grad_v` and
 //! `pore_p`, writes `acc` (gravity included, zero for fixed kinds) and `seep` (the upward local
-//! hydraulic gradient on soil-phase particles, for the erosion law).
+//! hydraulic gradient on soil-phase particles, for the erosion law). The drag reads the
+//! velocities of `drag` (the leapfrog's half kick, `solver::schedule`), else of `st`.
 //!
-//! Thirteen storage bindings (eleven read, two written) and the Params uniform.
+//! Fourteen storage bindings (twelve read, two written), the Params uniform and the gate.
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::grid::GpuGrid;
 use super::shader;
 use super::util::ParticlePass;
 
-/// Storage buffers the momentum pass binds (eleven read, two written).
-pub const STORAGE_BINDINGS: u32 = 13;
+/// Storage buffers the momentum pass binds (twelve read, two written).
+pub const STORAGE_BINDINGS: u32 = 14;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 stress, 6 kind, 7 start,
-/// 8 sorted, 9 grad_v, 10 pore_p, 11 transport (read); 12 acc, 13 seep (write); 14 the gate
-/// (`util::ParticlePass`).
+/// 8 sorted, 9 grad_v, 10 pore_p, 11 transport, 12 the drag's vel (read); 13 acc, 14 seep
+/// (write); 15 the gate (`util::ParticlePass`).
 pub struct Momentum {
     pub pass: ParticlePass,
 }
@@ -23,16 +24,19 @@ pub struct Momentum {
 impl Momentum {
     pub fn new(device: &wgpu::Device, wg: u32) -> Momentum {
         Momentum {
-            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 11, 2),
+            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 12, 2),
         }
     }
 
+    /// `drag`: the set whose velocities the drag reads (None: `st`'s).
+    #[allow(clippy::too_many_arguments)]
     pub fn bind(
         &self,
         device: &wgpu::Device,
         st: &GpuParticles,
         grid: &GpuGrid,
         rates: &GpuRates,
+        drag: Option<&GpuParticles>,
         gate: Option<&wgpu::Buffer>,
     ) -> wgpu::BindGroup {
         self.pass.bind(
@@ -50,6 +54,7 @@ impl Momentum {
                 &rates.grad_v,
                 &rates.pore_p,
                 &rates.transport,
+                &drag.unwrap_or(st).vel,
                 &rates.acc,
                 &rates.seep,
             ],

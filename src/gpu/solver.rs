@@ -9,7 +9,8 @@
 //! evaluated first only in the first step and after a restore without carried rates)
 //!   [inflow(k) |] [grid(k) | density(k) stress(k) momentum(k) |] [grid(k) | filter(k -> o), copy o -> k |]
 //!   timestep(k) integrate(KickDrift, k -> o, half kick into k) | grid(o) |
-//!   density(o) stress(o) momentum(o), gated by the clock | integrate(Kick, k -> o)
+//!   density(o) stress(o) momentum(o, its drag on the half kick in k), gated by the clock |
+//!   integrate(Kick, k -> o)
 //! and y^{n+1} is in set o. The gate (`util::ParticlePass`) keeps the carried rates through
 //! the dt = 0 steps a batch records past its target. Every bind group is built once. Steps are recorded in batches
 //! into one command encoder; between batches only the 64-byte clock is read back, and the
@@ -153,11 +154,15 @@ impl GpuSolver {
             RateGroups {
                 density: passes.density.bind(device, st, grid, &rates, None),
                 stress: passes.stress.bind(device, st, &rates, None),
-                momentum: passes.momentum.bind(device, st, grid, &rates, None),
+                momentum: passes.momentum.bind(device, st, grid, &rates, None, None),
+                // The leapfrog's evaluation of set k: its drag reads the half kick, which
+                // the kick-drift left in the other set.
                 gated: [
                     passes.density.bind(device, st, grid, &rates, gate),
                     passes.stress.bind(device, st, &rates, gate),
-                    passes.momentum.bind(device, st, grid, &rates, gate),
+                    passes
+                        .momentum
+                        .bind(device, st, grid, &rates, Some(&sets[1 - k]), gate),
                 ],
                 timestep: passes.timestep.bind(device, st, &rates, &clock_buf),
             }

@@ -10,10 +10,14 @@
 //!   (v, rho, rho_kin, S) the half kick phi^{n+1/2} = phi^n + dt/2 F^n kept, the predicted
 //!   phi* = phi^n + dt F^n written -> F* = F(x^{n+1}, phi*) -> Kick: phi^{n+1} =
 //!   phi^{n+1/2} + dt/2 F*; F* is the next step's F^n.
-//! The predicted phi* is where the velocity-dependent terms (artificial viscosity, viscous
-//! stress, drag, the Jaumann rotation) and the pressure are read; the EOS, the
-//! Mohr-Coulomb return and the caps act on phi* and phi^{n+1}, as on both stages of the
-//! predictor-corrector; the half kick is no state and takes none of them.
+//! The predicted phi* is where the pressure, the artificial viscosity, the viscous stress
+//! and the Jaumann rotation are read; the drag reads the half kick's v^{n+1/2}: with the
+//! predicted velocity a drag-dominated relative velocity is stable only below the explicit
+//! drag limit (its amplification reaches 1 there, and the flagship blew up at cfl 0.3, where
+//! that limit sets dt), with v^{n+1/2} below twice it, as in the predictor-corrector
+//! (docs/model.md "Time integration"). The EOS, the Mohr-Coulomb return and the caps act on
+//! phi* and phi^{n+1}, as on both stages of the predictor-corrector; the half kick is no
+//! state and takes none of them.
 
 use crate::physics::{Params, INTEGRATOR_LEAPFROG};
 use glam::Vec2;
