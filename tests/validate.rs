@@ -105,6 +105,19 @@ fn unknown_case_is_bad_input() {
 }
 
 #[test]
+fn a_bad_cfl_is_bad_input_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    for bad in [1.5, 0.0, -0.2, f64::NAN] {
+        let mut o = opts(out.clone(), root());
+        o.cfl = Some(bad);
+        let e = validate::run_cases(&["hydrostatic".into()], &o).unwrap_err();
+        assert!(e.contains("`--cfl`") && e.contains("(0, 1)"), "{e}");
+        assert!(!out.exists(), "--cfl {bad}: the output folder was created");
+    }
+}
+
+#[test]
 fn a_case_that_cannot_be_measured_fails() {
     // A root whose hydrostatic case file is broken: the case is reported, not skipped.
     let dir = tempfile::tempdir().unwrap();

@@ -121,6 +121,13 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
             ));
         }
     }
+    if let Some(c) = opts.cfl {
+        if !(c.is_finite() && c > 0.0 && c < 1.0) {
+            return Err(format!(
+                "`--cfl` = {c}: must lie in the open interval (0, 1) (it sets run.cfl of every case)"
+            ));
+        }
+    }
     // `auto` on a software adapter takes the CPU path, decided once for all the cases.
     let requested = opts.backend;
     let resolved = Options {
