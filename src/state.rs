@@ -58,20 +58,16 @@ impl State {
 
     /// Reorder every field so that new index k holds old particle `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            let old = std::mem::take(v);
-            v.extend(order.iter().map(|&i| old[i as usize]));
-        }
-        apply(&mut self.pos, order);
-        apply(&mut self.vel, order);
-        apply(&mut self.rho, order);
-        apply(&mut self.stress, order);
-        apply(&mut self.pressure, order);
-        apply(&mut self.kind, order);
-        apply(&mut self.id, order);
-        apply(&mut self.pos0, order);
-        apply(&mut self.vel_adv, order);
-        apply(&mut self.rho_kin, order);
+        reorder(&mut self.pos, order);
+        reorder(&mut self.vel, order);
+        reorder(&mut self.rho, order);
+        reorder(&mut self.stress, order);
+        reorder(&mut self.pressure, order);
+        reorder(&mut self.kind, order);
+        reorder(&mut self.id, order);
+        reorder(&mut self.pos0, order);
+        reorder(&mut self.vel_adv, order);
+        reorder(&mut self.rho_kin, order);
     }
 
     /// A copy in creation (id) order, for comparisons and output (the ids need not be
@@ -106,4 +102,11 @@ impl State {
     pub fn count(&self, kind: u32) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()
     }
+}
+
+/// `v` in the order `order` (new index k holds old index order[k]): `State::permute` and
+/// `cpu::Rates::permute`.
+pub fn reorder<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    let old = std::mem::take(v);
+    v.extend(order.iter().map(|&i| old[i as usize]));
 }

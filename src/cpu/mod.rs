@@ -28,6 +28,7 @@ pub use driver::cpu_advance;
 pub use solver::CpuSolver;
 
 use crate::solver::Carried;
+use crate::state::reorder;
 use glam::Vec2;
 
 /// Rates and per-stage auxiliaries of every particle.
@@ -66,17 +67,13 @@ impl Rates {
 impl Rates {
     /// Reorder like `State::permute`.
     pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            let old = std::mem::take(v);
-            v.extend(order.iter().map(|&i| old[i as usize]));
-        }
-        apply(&mut self.drho, order);
-        apply(&mut self.grad_v, order);
-        apply(&mut self.pore_p, order);
-        apply(&mut self.transport, order);
-        apply(&mut self.dstress, order);
-        apply(&mut self.acc, order);
-        apply(&mut self.seep, order);
+        reorder(&mut self.drho, order);
+        reorder(&mut self.grad_v, order);
+        reorder(&mut self.pore_p, order);
+        reorder(&mut self.transport, order);
+        reorder(&mut self.dstress, order);
+        reorder(&mut self.acc, order);
+        reorder(&mut self.seep, order);
     }
 
     /// The rates the leapfrog carries to the next step.

@@ -210,8 +210,10 @@ impl CpuSolver {
             self.rates_ready = true;
         }
         if is_filter_step(self.steps, &p) {
+            // The filter's grid (the positions have not moved since the last evaluation,
+            // but the inflow may have added particles).
             self.grid.build(&self.state.pos, &self.state.kind, &p);
-            self.filter_if_due();
+            filter::soil_filter(&mut self.state, &self.grid, &p);
         }
         let (dt, capped) = self.choose_dt(dt_cap)?;
         // `state` becomes the predicted y* at x^{n+1}, `start` the half kick; the Kick
