@@ -66,6 +66,8 @@ struct Params {
     soil_walls: u32,
     // Host only (solver::schedule): 0 predictor-corrector, 1 leapfrog.
     integrator: u32,
+    // 0 explicit drag (in momentum), 1 implicit (drag.wgsl; physics::drag).
+    drag: u32,
 }
 
 // Particle kinds (src/physics/mod.rs).

@@ -8,6 +8,8 @@
 // acc = the acceleration including gravity; zero for walls, pile and held soil. seep = the
 // upward local hydraulic gradient (n_i/k_i) [sum_a V_a (v_a - v_i) W_ia]_y on soil-phase
 // particles, for the erosion law; zero for the other kinds. Sediment moves as soil.
+// drag_rate = each water and soil-phase particle's total drag rate Lambda (physics::drag);
+// with the implicit drag acc leaves the drag out and drag.wgsl adds it.
 // The drag reads its velocities from `vel_drag`: `vel` itself, except in the leapfrog's
 // evaluation, where it is the half kick's v^{n+1/2} (solver::schedule: the drag then stays
 // stable up to twice the explicit limit, as in the predictor-corrector).
@@ -29,11 +31,18 @@
 @group(0) @binding(11) var<storage, read> transport: array<vec4<f32>>;
 // (v, u) of the velocities the drag acts on (see above).
 @group(0) @binding(12) var<storage, read> vel_drag: array<vec4<f32>>;
+// The acceleration: with the implicit drag (params.drag = 1) without the drag, into the
+// rates' acc_free, which drag.wgsl reads.
 @group(0) @binding(13) var<storage, read_write> acc_out: array<vec2<f32>>;
 @group(0) @binding(14) var<storage, read_write> seep_out: array<f32>;
+// Each water and soil-phase particle's total drag rate Lambda (physics::drag), else 0.
+@group(0) @binding(15) var<storage, read_write> drag_rate_out: array<f32>;
 // The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
 // writes nothing, so the rates the leapfrog carries stay.
-@group(0) @binding(15) var<uniform> gate: Clock;
+@group(0) @binding(16) var<uniform> gate: Clock;
+
+// With the implicit drag the momentum pass leaves the drag to drag.wgsl.
+const DRAG_IMPLICIT: u32 = 1u;
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
@@ -91,6 +100,7 @@ fn water_acc(i: u32) -> vec2<f32> {
     let tau_i = viscous_stress(grad_v[i], p.mu_w);
     var a = vec2<f32>(0.0);
     var drag = vec2<f32>(0.0);
+    var rate = 0.0;
 
     let cc = cell_coords(xi, p);
     let s2 = p.support * p.support;
@@ -142,11 +152,18 @@ fn water_acc(i: u32) -> vec2<f32> {
                 let rj = rho[j];
                 let d_j = drag_coefficient(skeleton_porosity(rj.y, p), p);
                 let vol = p.mass_s / rj.y;
-                drag = drag + (vdi - vel_drag[j].xy) * (vol * wendland_w(r2, p) * d_j);
+                let c = vol * wendland_w(r2, p) * d_j;
+                drag = drag + (vdi - vel_drag[j].xy) * c;
+                rate = rate + c;
             }
         }
     }
-    return a - drag * (drag_scale(transport[i]) / rho_i);
+    let sc = drag_scale(transport[i]) / rho_i;
+    drag_rate_out[i] = rate * sc;
+    if p.drag == DRAG_IMPLICIT {
+        return a;
+    }
+    return a - drag * sc;
 }
 
 fn soil_acc(i: u32) -> vec2<f32> {
@@ -167,6 +184,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
     var a = vec2<f32>(0.0);
     var pore = vec2<f32>(0.0);
     var drag = vec2<f32>(0.0);
+    var rate = 0.0;
 
     let cc = cell_coords(xi, p);
     let s2 = p.support * p.support;
@@ -222,7 +240,9 @@ fn soil_acc(i: u32) -> vec2<f32> {
                 // Equal and opposite to the water's drag on its water mass n_a m.
                 let t = transport[j];
                 let s_a = drag_scale(t) * soil_drag_share(t.x, n_i, p);
-                drag = drag + (vel_drag[j].xy - vdi) * (vol * wendland_w(r2, p) * s_a);
+                let c = vol * wendland_w(r2, p) * s_a;
+                drag = drag + (vel_drag[j].xy - vdi) * c;
+                rate = rate + c;
             } else if is_boundary(kj) {
                 // The pore pressure continued hydrostatically into the wall.
                 pore = pore + g * (p.mass_w * p.gravity * d.y);
@@ -231,7 +251,13 @@ fn soil_acc(i: u32) -> vec2<f32> {
     }
     // Darcy: i = d_i (v - v_s) / gamma_w; the drag sum is n (v - v_s) inside the soil.
     seep_out[i] = drag.y / soil_drag_share(n_i, n_i, p) * (d_i / (p.rho0_w * p.gravity));
-    return fence2(a + drag * (d_i / rho_i)) - pore * (buoyancy_share(n_i, p) / rho_i);
+    let sc = d_i / rho_i;
+    drag_rate_out[i] = rate * sc;
+    let buoyancy = pore * (buoyancy_share(n_i, p) / rho_i);
+    if p.drag == DRAG_IMPLICIT {
+        return a - buoyancy;
+    }
+    return fence2(a + drag * sc) - buoyancy;
 }
 
 @compute @workgroup_size(WG_SIZE)
@@ -256,6 +282,9 @@ fn momentum(
     }
     if !is_soil_phase(ki) {
         seep_out[i] = 0.0;
+    }
+    if ki != KIND_WATER && !is_soil_phase(ki) {
+        drag_rate_out[i] = 0.0;
     }
     acc_out[i] = a;
 }

@@ -16,7 +16,7 @@ use seepsph::cpu::CpuSolver;
 use seepsph::gpu::solver::GpuSolver;
 use seepsph::gpu::{ContextOptions, GpuContext};
 use seepsph::physics::{
-    Params, INTEGRATOR_LEAPFROG, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
+    Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
 };
 use seepsph::sim;
 use seepsph::solver::Solver;
@@ -59,9 +59,28 @@ fn setup_with(name: &str, leapfrog: bool) -> (Params, State, f64) {
     (params, state, dx)
 }
 
+/// The integrator and the drag of a comparison.
+#[derive(Clone, Copy)]
+struct Scheme {
+    leapfrog: bool,
+    implicit_drag: bool,
+}
+
+const PC: Scheme = Scheme {
+    leapfrog: false,
+    implicit_drag: false,
+};
+const LEAPFROG: Scheme = Scheme {
+    leapfrog: true,
+    implicit_drag: false,
+};
+
 /// Both solvers from the same initial state of a case.
-fn both(name: &str, leapfrog: bool) -> (CpuSolver, GpuSolver, Params, f64) {
-    let (params, state, dx) = setup_with(name, leapfrog);
+fn both(name: &str, scheme: Scheme) -> (CpuSolver, GpuSolver, Params, f64) {
+    let (mut params, state, dx) = setup_with(name, scheme.leapfrog);
+    if scheme.implicit_drag {
+        params.drag = DRAG_IMPLICIT;
+    }
     let cpu = CpuSolver::new(params, state.clone());
     let gpu = gpu_solver(params, state);
     (cpu, gpu, params, dx)
@@ -131,8 +150,8 @@ fn eos_floors(p: &Params, dt: f64) -> (f64, f64) {
     (dp, dt * 5.6 * dp / (p.rho0_w as f64 * p.h as f64))
 }
 
-fn one_step(name: &str, leapfrog: bool) {
-    let (mut cpu, mut gpu, params, _) = both(name, leapfrog);
+fn one_step(name: &str, scheme: Scheme) {
+    let (mut cpu, mut gpu, params, _) = both(name, scheme);
     let t0 = Instant::now();
     cpu.advance(INF, 1).unwrap();
     let tc = t0.elapsed();
@@ -164,17 +183,17 @@ fn one_step(name: &str, leapfrog: bool) {
 
 #[test]
 fn one_step_matches_cpu_dam_break() {
-    one_step("dam_break.toml", false);
+    one_step("dam_break.toml", PC);
 }
 
 #[test]
 fn one_leapfrog_step_matches_cpu_kodaka() {
-    one_step("kodaka2001.toml", true);
+    one_step("kodaka2001.toml", LEAPFROG);
 }
 
 #[test]
 fn one_step_matches_cpu_kodaka() {
-    one_step("kodaka2001.toml", false);
+    one_step("kodaka2001.toml", PC);
 }
 
 /// The kinds read back with the state are the GPU's own also in a case whose only
@@ -362,8 +381,8 @@ fn phase_sums(st: &State, p: &Params) -> [(usize, f64, f64); 2] {
     out
 }
 
-fn many_steps(name: &str, steps: u64, leapfrog: bool) {
-    let (mut cpu, mut gpu, params, dx) = both(name, leapfrog);
+fn many_steps(name: &str, steps: u64, scheme: Scheme) {
+    let (mut cpu, mut gpu, params, dx) = both(name, scheme);
     let t0 = Instant::now();
     cpu.advance(INF, steps).unwrap();
     let tc = t0.elapsed();
@@ -442,22 +461,51 @@ fn many_steps(name: &str, steps: u64, leapfrog: bool) {
 
 #[test]
 fn two_hundred_steps_dam_break() {
-    many_steps("dam_break.toml", 200, false);
+    many_steps("dam_break.toml", 200, PC);
 }
 
 #[test]
 fn two_hundred_steps_kodaka() {
-    many_steps("kodaka2001.toml", 200, false);
+    many_steps("kodaka2001.toml", 200, PC);
 }
 
 #[test]
 fn two_hundred_leapfrog_steps_dam_break() {
-    many_steps("dam_break.toml", 200, true);
+    many_steps("dam_break.toml", 200, LEAPFROG);
 }
 
 #[test]
 fn two_hundred_leapfrog_steps_kodaka() {
-    many_steps("kodaka2001.toml", 200, true);
+    many_steps("kodaka2001.toml", 200, LEAPFROG);
+}
+
+/// The implicit drag (`gpu::drag`), its pass bound on the start set's velocities in the
+/// corrector and on the half kick in the leapfrog.
+#[test]
+fn one_step_with_the_implicit_drag_matches_cpu_kodaka() {
+    for leapfrog in [false, true] {
+        one_step(
+            "kodaka2001.toml",
+            Scheme {
+                leapfrog,
+                implicit_drag: true,
+            },
+        );
+    }
+}
+
+#[test]
+fn two_hundred_steps_with_the_implicit_drag_kodaka() {
+    for leapfrog in [false, true] {
+        many_steps(
+            "kodaka2001.toml",
+            200,
+            Scheme {
+                leapfrog,
+                implicit_drag: true,
+            },
+        );
+    }
 }
 
 /// The leapfrog carries its rates from step to step; a batch records steps past the clock's

@@ -4,8 +4,8 @@
 
 use super::{BulkModulus, CaseFile};
 use crate::physics::{
-    drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER,
-    INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, PERMEABILITY_CONSTANT,
+    drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER, DRAG_EXPLICIT,
+    DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, PERMEABILITY_CONSTANT,
     PERMEABILITY_KOZENY_CARMAN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
 };
 use bytemuck::Zeroable;
@@ -129,7 +129,13 @@ impl Derived {
         }
         let cmax = d.c_water.max(d.c_soil);
         d.dt_cfl = case.run.cfl * h / cmax;
-        d.dt_initial = d.dt_cfl.min(d.dt_viscous).min(d.dt_drag);
+        // The implicit drag limits no step (`physics::drag`); dt_drag is still reported.
+        let drag_limit = if case.run.drag == "implicit" {
+            f64::INFINITY
+        } else {
+            d.dt_drag
+        };
+        d.dt_initial = d.dt_cfl.min(d.dt_viscous).min(drag_limit);
         d
     }
 }
@@ -156,6 +162,11 @@ impl Params {
             INTEGRATOR_LEAPFROG
         } else {
             INTEGRATOR_PREDICTOR_CORRECTOR
+        };
+        p.drag = if case.run.drag == "implicit" {
+            DRAG_IMPLICIT
+        } else {
+            DRAG_EXPLICIT
         };
         p.tank_w = case.tank.width as f32;
         p.tank_h = case.tank.height as f32;

@@ -291,6 +291,10 @@ pub struct Run {
     /// "predictor_corrector" (two force evaluations per step) or "leapfrog" (one).
     #[serde(default = "default_integrator")]
     pub integrator: String,
+    /// "explicit" (the drag in the momentum pass; its rate limits dt) or "implicit" (each
+    /// water-soil pair's exact mean drag over the step, `physics::drag`).
+    #[serde(default = "default_drag")]
+    pub drag: String,
     /// Refuse cases with more particles than this.
     #[serde(default = "default_max_particles")]
     pub max_particles: u64,
@@ -373,6 +377,9 @@ fn default_output_interval() -> f64 {
 }
 fn default_integrator() -> String {
     "predictor_corrector".into()
+}
+fn default_drag() -> String {
+    "explicit".into()
 }
 fn default_cfl() -> f64 {
     0.2

@@ -319,6 +319,13 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
             "must be \"predictor_corrector\" or \"leapfrog\"",
         ));
     }
+    if run.drag != "explicit" && run.drag != "implicit" {
+        return Err(bad(
+            "run.drag",
+            format!("\"{}\"", run.drag),
+            "must be \"explicit\" or \"implicit\"",
+        ));
+    }
     if let Some([a, b]) = case.diagnostics.level_probes {
         for (i, x) in [a, b].into_iter().enumerate() {
             if !(x.is_finite() && x > 0.0 && x < case.tank.width) {

@@ -96,9 +96,15 @@ fn print_check(c: &CaseFile, path: &Path) {
             );
         }
     }
+    // The implicit drag's time scale is shown but limits no step.
+    let drag = if c.run.drag == "implicit" {
+        format!("drag {:.4e} implicit, not limiting", d.dt_drag)
+    } else {
+        format!("drag {:.4e}", d.dt_drag)
+    };
     println!(
-        "time step       dt0 = {:.4e} s (CFL {:.4e}, viscous {:.4e}, drag {:.4e})",
-        d.dt_initial, d.dt_cfl, d.dt_viscous, d.dt_drag
+        "time step       dt0 = {:.4e} s (CFL {:.4e}, viscous {:.4e}, {drag})",
+        d.dt_initial, d.dt_cfl, d.dt_viscous
     );
     let est = (c.run.t_end / d.dt_initial).ceil();
     let evals = seepsph::solver::force_evaluations(&setup.params);

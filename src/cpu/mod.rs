@@ -10,10 +10,11 @@
 //! or (leapfrog, `solver::schedule`, the rates carried from the step before)
 //!   [grid -> soil_filter ->] time_step -> integrate(KickDrift), keep_half -> grid ->
 //!   density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
-//! with the EOS and the Mohr-Coulomb return at the end of each integrate. The step itself
+//! with `run.drag = "implicit"` the drag pass after each momentum, and the EOS and the Mohr-Coulomb return at the end of each integrate. The step itself
 //! is `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.
 
 pub mod density;
+pub mod drag;
 pub mod driver;
 pub mod filter;
 pub mod grid;
@@ -48,6 +49,12 @@ pub struct Rates {
     /// Upward local hydraulic gradient on soil-phase particles (momentum pass), for the
     /// erosion law.
     pub seep: Vec<f32>,
+    /// Each water and soil-phase particle's total drag rate Lambda [1/s] (momentum pass;
+    /// `physics::drag`), zero elsewhere.
+    pub drag_rate: Vec<f32>,
+    /// With `run.drag = "implicit"`: the accelerations without the drag, which the drag
+    /// pass reads (momentum pass; `acc` then holds the drag pass's sum).
+    pub acc_free: Vec<Vec2>,
 }
 
 impl Rates {
@@ -60,6 +67,8 @@ impl Rates {
             dstress: vec![[0.0; 4]; n],
             acc: vec![Vec2::ZERO; n],
             seep: vec![0.0; n],
+            drag_rate: vec![0.0; n],
+            acc_free: vec![Vec2::ZERO; n],
         }
     }
 }

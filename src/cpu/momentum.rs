@@ -41,7 +41,7 @@ use crate::physics::{
     buoyancy_share, drag_coefficient, is_boundary, is_porous, is_soil_phase, is_soil_wall,
     kernel::{wendland_grad_factor, wendland_w},
     load_acceleration, skeleton_porosity, soil_drag_share, soil_wall_shear_sign, Params,
-    KIND_WATER,
+    DRAG_IMPLICIT, KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::drag_scale;
@@ -79,7 +79,9 @@ pub fn viscous_stress(l: [f32; 4], mu: f32) -> [f32; 3] {
     ]
 }
 
-fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
+/// Acceleration of water particle i (gravity not included; with the drag when it is
+/// explicit) and its total drag rate Lambda_a (`physics::drag`).
+fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
     let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho[i];
@@ -88,6 +90,7 @@ fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rat
     let tau_i = viscous_stress(r.grad_v[i], p.mu_w);
     let mut a = Vec2::ZERO;
     let mut drag = Vec2::ZERO;
+    let mut rate = 0.0;
     grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
         let kj = st.kind[j];
         if kj == KIND_WATER || is_boundary(kj) {
@@ -121,15 +124,31 @@ fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rat
             // eq. 25 with soil particle j's own n/k (its porosity follows its skeleton).
             let d_j = drag_coefficient(skeleton_porosity(st.rho_kin[j], p), p);
             let vol = p.mass_s / st.rho_kin[j];
-            drag += (dv[i] - dv[j]) * (vol * wendland_w(r2, p) * d_j);
+            let c = vol * wendland_w(r2, p) * d_j;
+            drag += (dv[i] - dv[j]) * c;
+            rate += c;
         }
     });
-    a - drag * (drag_scale(r.transport[i]) / rho_i)
+    let s = drag_scale(r.transport[i]) / rho_i;
+    let a = if p.drag != DRAG_IMPLICIT {
+        a - drag * s
+    } else {
+        a
+    };
+    (a, rate * s)
 }
 
-/// Acceleration of soil-phase particle i (gravity not included) and the upward local
+/// Acceleration of soil-phase particle i (gravity not included; with the drag when it is
+/// explicit), its total drag rate Lambda_i (`physics::drag`) and the upward local
 /// hydraulic gradient on it.
-fn soil_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
+fn soil_acc(
+    i: usize,
+    st: &State,
+    dv: &[Vec2],
+    grid: &Grid,
+    p: &Params,
+    r: &Rates,
+) -> (Vec2, f32, f32) {
     let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho_kin[i];
@@ -145,6 +164,7 @@ fn soil_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rate
     let mut a = Vec2::ZERO;
     let mut pore = Vec2::ZERO;
     let mut drag = Vec2::ZERO;
+    let mut rate = 0.0;
     grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
         let kj = st.kind[j];
         let g = d * wendland_grad_factor(r2, p);
@@ -187,7 +207,9 @@ fn soil_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rate
             // scaled by `drag_scale`; `soil_drag_share`).
             let t = r.transport[j];
             let s_a = drag_scale(t) * soil_drag_share(t[0], n_i, p);
-            drag += (dv[j] - dv[i]) * (vol * wendland_w(r2, p) * s_a);
+            let c = vol * wendland_w(r2, p) * s_a;
+            drag += (dv[j] - dv[i]) * c;
+            rate += c;
         } else if is_boundary(kj) {
             // The pore pressure continued hydrostatically into the wall.
             pore += g * (p.mass_w * p.gravity * d.y);
@@ -196,32 +218,54 @@ fn soil_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rate
     // Darcy: i = (n/k)(v - v_s) = d_i (v - v_s) / gamma_w, and the drag sum is n times the
     // relative velocity inside the soil (soil_drag_share with the water's mass).
     let i_up = drag.y / soil_drag_share(n_i, n_i, p) * (d_i / (p.rho0_w * p.gravity));
-    (
-        a + drag * (d_i / rho_i) - pore * (buoyancy_share(n_i, p) / rho_i),
-        i_up,
-    )
+    let s = d_i / rho_i;
+    let buoyancy = pore * (buoyancy_share(n_i, p) / rho_i);
+    // The explicit drag in the order of the sums (a + drag) - buoyancy.
+    let a = if p.drag != DRAG_IMPLICIT {
+        a + drag * s - buoyancy
+    } else {
+        a - buoyancy
+    };
+    (a, rate * s, i_up)
 }
 
 /// The accelerations and the erosion's gradient of every particle; the drag on the
 /// velocities `drag_vel` (module doc).
 pub fn momentum(st: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, r: &mut Rates) {
     let gvec = Vec2::new(0.0, -p.gravity);
-    let mut acc = std::mem::take(&mut r.acc);
+    // The explicit drag adds in here; the implicit drag pass reads the accelerations
+    // without it from `acc_free` (`cpu::drag`).
+    let explicit = p.drag != DRAG_IMPLICIT;
+    let mut acc = std::mem::take(if explicit {
+        &mut r.acc
+    } else {
+        &mut r.acc_free
+    });
     let mut seep = std::mem::take(&mut r.seep);
+    let mut rate = std::mem::take(&mut r.drag_rate);
     acc.par_iter_mut()
         .zip(seep.par_iter_mut())
+        .zip(rate.par_iter_mut())
         .enumerate()
-        .for_each(|(i, (a, s))| {
-            (*a, *s) = match st.kind[i] {
-                KIND_WATER => (water_acc(i, st, drag_vel, grid, p, r) + gvec, 0.0),
-                k if is_soil_phase(k) => {
-                    let (a, s) = soil_acc(i, st, drag_vel, grid, p, r);
-                    let load = Vec2::new(0.0, -load_acceleration(k, st.pos[i], p));
-                    (a + gvec + load, s)
+        .for_each(|(i, ((a, s), l))| {
+            (*a, *s, *l) = match st.kind[i] {
+                KIND_WATER => {
+                    let (a, l) = water_acc(i, st, drag_vel, grid, p, r);
+                    (a + gvec, 0.0, l)
                 }
-                _ => (Vec2::ZERO, 0.0),
+                k if is_soil_phase(k) => {
+                    let (a, l, s) = soil_acc(i, st, drag_vel, grid, p, r);
+                    let load = Vec2::new(0.0, -load_acceleration(k, st.pos[i], p));
+                    (a + gvec + load, s, l)
+                }
+                _ => (Vec2::ZERO, 0.0, 0.0),
             };
         });
-    r.acc = acc;
+    *(if explicit {
+        &mut r.acc
+    } else {
+        &mut r.acc_free
+    }) = acc;
     r.seep = seep;
+    r.drag_rate = rate;
 }

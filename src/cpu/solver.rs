@@ -3,7 +3,7 @@
 //! (`solver::schedule`), checks every state, and implements the backend-neutral `Solver`
 //! for the run loop.
 
-use super::{density, filter, inflow, integrate, momentum, stress, timestep, Rates};
+use super::{density, drag, filter, inflow, integrate, momentum, stress, timestep, Rates};
 use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
@@ -63,18 +63,26 @@ impl CpuSolver {
         }
     }
 
-    /// All rates of `state` (grid, density, strain rate, stress rate, momentum).
+    /// All rates of `state` (grid, density, strain rate, stress rate, momentum, the
+    /// implicit drag).
     pub fn compute_rates(state: &State, grid: &mut Grid, p: &Params, rates: &mut Rates) {
         grid.build(&state.pos, &state.kind, p);
-        Self::rates_on_grid(state, &state.vel, grid, p, rates);
+        Self::rates_on_grid(state, [&state.vel, &state.vel], grid, p, rates);
     }
 
-    /// The rates of `state` with `grid` already built on its positions, the drag on the
-    /// velocities `drag_vel`.
-    fn rates_on_grid(state: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, rates: &mut Rates) {
+    /// The rates of `state` with `grid` already built on its positions; the momentum pass's
+    /// drag on the velocities `drag_vel[0]`, the implicit drag pass's on `drag_vel[1]`.
+    fn rates_on_grid(
+        state: &State,
+        drag_vel: [&[Vec2]; 2],
+        grid: &Grid,
+        p: &Params,
+        rates: &mut Rates,
+    ) {
         density::density_strain_rate(state, grid, p, rates);
         stress::stress_rate(state, p, rates);
-        momentum::momentum(state, drag_vel, grid, p, rates);
+        momentum::momentum(state, drag_vel[0], grid, p, rates);
+        drag::drag(state, drag_vel[1], grid, p, rates);
     }
 
     /// Mean wall time [s] of each pass of a step (`PASSES`), each run alone `reps` times on
@@ -170,13 +178,8 @@ impl CpuSolver {
         let p = self.params;
         self.grid.build(&self.state.pos, &self.state.kind, &p);
         self.filter_if_due();
-        Self::rates_on_grid(
-            &self.state,
-            &self.state.vel,
-            &self.grid,
-            &p,
-            &mut self.rates,
-        );
+        let v = &self.state.vel;
+        Self::rates_on_grid(&self.state, [v, v], &self.grid, &p, &mut self.rates);
         let (dt, capped) = self.choose_dt(dt_cap)?;
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
         // does not write (boundary positions, held soil) keep their y^n values.
@@ -189,7 +192,10 @@ impl CpuSolver {
             &p,
             &mut self.state,
         );
-        Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+        // The implicit drag on v^n (`cpu::drag`).
+        self.grid.build(&self.state.pos, &self.state.kind, &p);
+        let v = [&self.state.vel[..], &self.start.vel[..]];
+        Self::rates_on_grid(&self.state, v, &self.grid, &p, &mut self.rates);
         integrate::integrate(
             &self.start,
             &self.rates,
@@ -230,13 +236,8 @@ impl CpuSolver {
         integrate::keep_half(&mut self.start, &self.rates, dt);
         // The drag on the half kick's velocities (`solver::schedule`).
         self.grid.build(&self.state.pos, &self.state.kind, &p);
-        Self::rates_on_grid(
-            &self.state,
-            &self.start.vel,
-            &self.grid,
-            &p,
-            &mut self.rates,
-        );
+        let v = &self.start.vel;
+        Self::rates_on_grid(&self.state, [v, v], &self.grid, &p, &mut self.rates);
         integrate::integrate(
             &self.start,
             &self.rates,

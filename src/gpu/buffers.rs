@@ -23,6 +23,9 @@ pub struct GpuParticles {
     /// Kinds change only at the start of a step (inflow/outflow), so the two ping-pong sets
     /// of the solver share one kind buffer (`share_kind`).
     pub kind: wgpu::Buffer,
+    /// The case's `Params::drag`: with the implicit drag the momentum pass writes
+    /// `GpuRates::acc_free` and the drag pass `acc` (`gpu::drag`).
+    pub drag: u32,
 }
 
 impl GpuParticles {
@@ -41,6 +44,7 @@ impl GpuParticles {
             pressure: storage_init(device, "pressure", &st.pressure),
             stress: storage_init(device, "stress", &st.stress),
             kind: storage_init(device, "kind", &st.kind),
+            drag: p.drag,
         }
     }
 
@@ -84,6 +88,11 @@ pub struct GpuRates {
     pub acc: wgpu::Buffer,
     /// Upward local hydraulic gradient on soil-phase particles as f32 (momentum pass).
     pub seep: wgpu::Buffer,
+    /// Total drag rate Lambda per particle as f32 (momentum pass; `physics::drag`).
+    pub drag_rate: wgpu::Buffer,
+    /// With the implicit drag: the acceleration without the drag as vec2<f32> (momentum
+    /// pass), which the drag pass reads to write `acc`.
+    pub acc_free: wgpu::Buffer,
 }
 
 impl GpuRates {
@@ -98,6 +107,8 @@ impl GpuRates {
             dstress: storage_buffer(device, "dstress", n64 * 16),
             acc: storage_buffer(device, "acc", n64 * 8),
             seep: storage_buffer(device, "seep", n64 * 4),
+            drag_rate: storage_buffer(device, "drag_rate", n64 * 4),
+            acc_free: storage_buffer(device, "acc_free", n64 * 8),
         }
     }
 

@@ -2,13 +2,14 @@
 //!
 //! The context (adapter choice, limits), the shared shader module, one type per pass (grid:
 //! hash/count, multi-level scan, deterministic scatter; density and strain rate; stress
-//! rate; momentum; dt reduction and clock; predictor/corrector; inflow/outflow) and the step
+//! rate; momentum; the implicit drag; dt reduction and clock; predictor/corrector; inflow/outflow) and the step
 //! schedule (`solver`). Every pass is checked against the CPU in tests/gpu_*.rs.
 
 pub mod adapters;
 pub mod buffers;
 pub mod context;
 pub mod density;
+pub mod drag;
 pub mod filter;
 pub mod grid;
 pub mod inflow;

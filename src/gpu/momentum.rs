@@ -4,19 +4,22 @@
 //! hydraulic gradient on soil-phase particles, for the erosion law). The drag reads the
 //! velocities of `drag` (the leapfrog's half kick, `solver::schedule`), else of `st`.
 //!
-//! Fourteen storage bindings (twelve read, two written), the Params uniform and the gate.
+//! `drag_rate` (each particle's total drag rate). With `run.drag = "implicit"` the drag is
+//! left to `gpu::drag` and the acceleration goes to `acc_free`.
+//!
+//! Fifteen storage bindings (twelve read, three written), the Params uniform and the gate.
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::grid::GpuGrid;
 use super::shader;
 use super::util::ParticlePass;
 
-/// Storage buffers the momentum pass binds (twelve read, two written).
-pub const STORAGE_BINDINGS: u32 = 14;
+/// Storage buffers the momentum pass binds (twelve read, three written).
+pub const STORAGE_BINDINGS: u32 = 15;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 stress, 6 kind, 7 start,
-/// 8 sorted, 9 grad_v, 10 pore_p, 11 transport, 12 the drag's vel (read); 13 acc, 14 seep
-/// (write); 15 the gate (`util::ParticlePass`).
+/// 8 sorted, 9 grad_v, 10 pore_p, 11 transport, 12 the drag's vel (read); 13 acc (acc_free
+/// with the implicit drag), 14 seep, 15 drag_rate (write); 16 the gate (`util::ParticlePass`).
 pub struct Momentum {
     pub pass: ParticlePass,
 }
@@ -24,7 +27,7 @@ pub struct Momentum {
 impl Momentum {
     pub fn new(device: &wgpu::Device, wg: u32) -> Momentum {
         Momentum {
-            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 12, 2),
+            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 12, 3),
         }
     }
 
@@ -55,8 +58,13 @@ impl Momentum {
                 &rates.pore_p,
                 &rates.transport,
                 &drag.unwrap_or(st).vel,
-                &rates.acc,
+                if implicit_drag(st) {
+                    &rates.acc_free
+                } else {
+                    &rates.acc
+                },
                 &rates.seep,
+                &rates.drag_rate,
             ],
             gate,
         )
@@ -65,4 +73,9 @@ impl Momentum {
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, bg: &wgpu::BindGroup, n: u32) {
         self.pass.encode(pass, bg, n);
     }
+}
+
+/// Whether the case of `st` takes the implicit drag (`physics::drag`).
+fn implicit_drag(st: &GpuParticles) -> bool {
+    st.drag == crate::physics::DRAG_IMPLICIT
 }

@@ -16,6 +16,8 @@ pub const SCATTER: &str = include_str!("../../shaders/scatter.wgsl");
 pub const DENSITY: &str = include_str!("../../shaders/density.wgsl");
 /// Acceleration of water and soil, gravity included (cpu::momentum).
 pub const MOMENTUM: &str = include_str!("../../shaders/momentum.wgsl");
+/// The implicit drag after momentum (cpu::drag).
+pub const DRAG: &str = include_str!("../../shaders/drag.wgsl");
 /// Jaumann stress rate of the soil (cpu::stress).
 pub const STRESS: &str = include_str!("../../shaders/stress.wgsl");
 /// dt reduction and the clock (cpu::timestep, the landing rule of CpuSolver::step).
@@ -51,6 +53,7 @@ pub fn all_composed() -> Vec<(&'static str, String)> {
         ("scatter.wgsl", compose(SCATTER, WG_PARTICLES)),
         ("density.wgsl", compose(DENSITY, WG_PARTICLES)),
         ("momentum.wgsl", compose(MOMENTUM, WG_PARTICLES)),
+        ("drag.wgsl", compose(DRAG, WG_PARTICLES)),
         ("stress.wgsl", compose(STRESS, WG_PARTICLES)),
         ("timestep.wgsl", compose(TIMESTEP, WG_PARTICLES)),
         ("integrate.wgsl", compose(INTEGRATE, WG_PARTICLES)),

@@ -25,11 +25,15 @@
 //! buffer: only the inflow pass changes kinds, at the start of a step.
 
 mod driver;
+mod groups;
 mod readback;
+
+use groups::RateGroups;
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::context::{ContextOptions, GpuContext, GpuError, Requirements};
 use super::density::DensityStrainRate;
+use super::drag::Drag;
 use super::filter::SoilFilter;
 use super::grid::{GpuGrid, GridPasses};
 use super::inflow::Inflow;
@@ -39,7 +43,7 @@ use super::shader::WG_PARTICLES;
 use super::stress::StressRate;
 use super::timestep::{Clock, TimeStep};
 use super::util::Readback;
-use crate::physics::Params;
+use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::{flow, InflowState};
 use crate::solver::{is_filter_step, leapfrog};
 use crate::solver::{phases, StepError};
@@ -54,22 +58,14 @@ struct Passes {
     density: DensityStrainRate,
     stress: StressRate,
     momentum: Momentum,
+    /// Only with the implicit drag.
+    drag: Option<Drag>,
     timestep: TimeStep,
     integrate: Integrate,
     /// Only for cases with an inflow or outflow.
     inflow: Option<Inflow>,
     /// Only for cases with `filter_every > 0`.
     filter: Option<SoilFilter>,
-}
-
-/// Bind groups of the rates computed from set k.
-struct RateGroups {
-    density: wgpu::BindGroup,
-    stress: wgpu::BindGroup,
-    momentum: wgpu::BindGroup,
-    /// density, stress, momentum gated by the clock (the leapfrog's evaluation).
-    gated: [wgpu::BindGroup; 3],
-    timestep: wgpu::BindGroup,
 }
 
 pub struct GpuSolver {
@@ -129,6 +125,7 @@ impl GpuSolver {
             density: DensityStrainRate::new(device, wg),
             stress: StressRate::new(device, wg),
             momentum: Momentum::new(device, wg),
+            drag: (params.drag == DRAG_IMPLICIT).then(|| Drag::new(device, wg)),
             timestep: TimeStep::new(device, wg),
             integrate: Integrate::new(device, wg),
             inflow: flow::active(&params)
@@ -149,24 +146,8 @@ impl GpuSolver {
         let rates = GpuRates::new(device, n);
         let clock = Clock::new(&params, phases(&state));
         let clock_buf = clock.buffer(device);
-        let rate_groups = [0, 1].map(|k| {
-            let (st, grid, gate) = (&sets[k], &grids[k], Some(&clock_buf));
-            RateGroups {
-                density: passes.density.bind(device, st, grid, &rates, None),
-                stress: passes.stress.bind(device, st, &rates, None),
-                momentum: passes.momentum.bind(device, st, grid, &rates, None, None),
-                // The leapfrog's evaluation of set k: its drag reads the half kick, which
-                // the kick-drift left in the other set.
-                gated: [
-                    passes.density.bind(device, st, grid, &rates, gate),
-                    passes.stress.bind(device, st, &rates, gate),
-                    passes
-                        .momentum
-                        .bind(device, st, grid, &rates, Some(&sets[1 - k]), gate),
-                ],
-                timestep: passes.timestep.bind(device, st, &rates, &clock_buf),
-            }
-        });
+        let rate_groups =
+            [0, 1].map(|k| RateGroups::new(device, &passes, &sets, &grids, &rates, &clock_buf, k));
         let integrate_groups = [0, 1].map(|k| {
             STAGES.map(|stage| {
                 passes
@@ -221,12 +202,17 @@ impl GpuSolver {
         })
     }
 
-    /// Record the rates of set k: density + strain rate, stress rate, momentum.
-    fn record_rates(&self, pass: &mut wgpu::ComputePass<'_>, k: usize) {
+    /// Record the rates of set k: density + strain rate, stress rate, momentum, the
+    /// implicit drag (on the other set's velocities, the start of the step's, when
+    /// `drag_on_start`: `cpu::drag`).
+    fn record_rates(&self, pass: &mut wgpu::ComputePass<'_>, k: usize, drag_on_start: bool) {
         let g = &self.rate_groups[k];
         self.passes.density.encode(pass, &g.density, self.n);
         self.passes.stress.encode(pass, &g.stress, self.n);
         self.passes.momentum.encode(pass, &g.momentum, self.n);
+        if let (Some(d), Some(groups)) = (&self.passes.drag, &g.drag) {
+            d.encode(pass, &groups[drag_on_start as usize], self.n);
+        }
     }
 
     /// Record the inflow on set k, if the case has one.
@@ -276,7 +262,7 @@ impl GpuSolver {
                 label: Some("predictor"),
                 timestamp_writes: None,
             });
-            self.record_rates(&mut pass, k);
+            self.record_rates(&mut pass, k, false);
             self.passes
                 .timestep
                 .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
@@ -289,7 +275,7 @@ impl GpuSolver {
             label: Some("corrector"),
             timestamp_writes: None,
         });
-        self.record_rates(&mut pass, o);
+        self.record_rates(&mut pass, o, true);
         self.passes
             .integrate
             .encode(&mut pass, &self.integrate_groups[k][1], self.n);
@@ -311,7 +297,7 @@ impl GpuSolver {
                 label: Some("leapfrog prologue"),
                 timestamp_writes: None,
             });
-            self.record_rates(&mut pass, k);
+            self.record_rates(&mut pass, k, false);
         }
         if filter {
             self.grids[k].encode(&self.passes.grid, encoder);
@@ -334,10 +320,14 @@ impl GpuSolver {
             label: Some("kick"),
             timestamp_writes: None,
         });
-        let [density, stress, momentum] = &self.rate_groups[o].gated;
+        let g = &self.rate_groups[o];
+        let [density, stress, momentum] = &g.gated;
         self.passes.density.encode(&mut pass, density, self.n);
         self.passes.stress.encode(&mut pass, stress, self.n);
         self.passes.momentum.encode(&mut pass, momentum, self.n);
+        if let (Some(d), Some(drag)) = (&self.passes.drag, &g.gated_drag) {
+            d.encode(&mut pass, drag, self.n);
+        }
         self.passes
             .integrate
             .encode(&mut pass, &self.integrate_groups[k][3], self.n);

@@ -3,7 +3,10 @@
 //! equations of state, the Mohr-Coulomb return and the erosion law. No storage and no I/O:
 //! the CPU passes and the shaders read these; `case::derive` fills `Params` from a case.
 
+pub mod drag;
 pub mod kernel;
+
+pub use drag::{drag_factors, drag_horizon, DRAG_EXPLICIT, DRAG_IMPLICIT};
 
 use bytemuck::{Pod, Zeroable};
 
@@ -151,6 +154,8 @@ pub struct Params {
     /// `INTEGRATOR_PREDICTOR_CORRECTOR` or `INTEGRATOR_LEAPFROG` (`solver::schedule`); the
     /// hosts read it to order a step's passes, no shader does.
     pub integrator: u32,
+    /// `DRAG_EXPLICIT` or `DRAG_IMPLICIT` (`drag`).
+    pub drag: u32,
 }
 
 /// The surface load's acceleration on a particle of kind k at x (`case::load`): the soil's

@@ -3,7 +3,9 @@
 //! and the state check (finite, in the tank, density in range) run on every checked state.
 
 use super::StepError;
-use crate::physics::{is_porous, Params, KIND_IDLE, KIND_NAMES, KIND_SOIL, KIND_WATER};
+use crate::physics::{
+    is_porous, Params, DRAG_IMPLICIT, KIND_IDLE, KIND_NAMES, KIND_SOIL, KIND_WATER,
+};
 use crate::state::State;
 
 /// The constant limits of a case (viscous and drag), from Params.
@@ -12,7 +14,8 @@ pub fn constant_limit(p: &Params, ph: Phases) -> f32 {
     if ph.water && p.mu_w > 0.0 {
         dt = dt.min(0.125 * p.h * p.h * p.rho0_w / p.mu_w);
     }
-    if ph.water && ph.porous && p.drag_w > 0.0 {
+    // The implicit drag is stable at any step (`physics::drag`).
+    if ph.water && ph.porous && p.drag_w > 0.0 && p.drag != DRAG_IMPLICIT {
         let rate_s = if ph.soil { p.drag_s / p.rho0_s } else { 0.0 };
         dt = dt.min(1.0 / (p.drag_w / p.rho0_w + rate_s));
     }
