@@ -20,6 +20,8 @@ pub struct BenchResult {
     /// `run.integrator` of the case, and its force evaluations (momentum passes) per step.
     pub integrator: String,
     pub force_evaluations_per_step: u32,
+    /// `run.drag` of the case: "explicit" or "implicit".
+    pub drag: String,
     /// Each pass timed alone (`--passes`), empty otherwise.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub passes: Vec<PassTime>,
@@ -105,6 +107,12 @@ pub fn measure(
         }
         .into(),
         force_evaluations_per_step: force_evaluations(p),
+        drag: if p.drag == crate::physics::DRAG_IMPLICIT {
+            "implicit"
+        } else {
+            "explicit"
+        }
+        .into(),
         passes: Vec::new(),
     })
 }

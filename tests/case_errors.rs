@@ -602,6 +602,14 @@ fn integers_are_accepted_where_floats_are_expected() {
         "\"verlet\"",
         "must be \"predictor_corrector\" or \"leapfrog\"",
     );
+    assert_valid(&set("run.drag", "\"implicit\""));
+    assert_valid(&set("run.drag", "\"explicit\""));
+    assert_bad(
+        &set("run.drag", "\"exact\""),
+        "run.drag",
+        "\"exact\"",
+        "must be \"explicit\" or \"implicit\"",
+    );
 }
 
 #[test]

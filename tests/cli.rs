@@ -793,10 +793,14 @@ fn bench_json_has_the_documented_fields_and_passes() {
         "steps",
         "wall_s",
         "particle_steps_per_s",
+        "integrator",
+        "force_evaluations_per_step",
+        "drag",
     ] {
         assert!(!r[key].is_null(), "results[0].{key} missing: {r}");
     }
     assert_eq!(r["steps"], 3);
+    assert_eq!(r["drag"], "explicit");
     let passes = r["passes"].as_array().expect("results[0].passes");
     let names: Vec<&str> = passes.iter().map(|p| p["pass"].as_str().unwrap()).collect();
     assert_eq!(
@@ -816,4 +820,35 @@ fn bench_json_has_the_documented_fields_and_passes() {
         assert!(ms > 0.0 && share > 0.0, "pass {p}");
         assert!(p["calls_per_step"].as_u64().unwrap() >= 1, "pass {p}");
     }
+}
+
+/// With the implicit drag `bench --passes` times the drag pass after momentum, twice per
+/// predictor-corrector step.
+#[test]
+fn bench_times_the_implicit_drag_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let out = seepsph(&[
+        "bench",
+        "--case",
+        "cases/darcy_steady.toml",
+        "--steps",
+        "3",
+        "--backend",
+        "cpu",
+        "--set",
+        "run.drag=implicit",
+        "--passes",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "bench failed: {}", text(&out.stderr));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = &v["results"][0];
+    assert_eq!(r["drag"], "implicit");
+    let passes = r["passes"].as_array().expect("results[0].passes");
+    let names: Vec<&str> = passes.iter().map(|p| p["pass"].as_str().unwrap()).collect();
+    assert_eq!(names[3..5], ["momentum", "drag"], "{names:?}");
+    assert_eq!(passes[4]["calls_per_step"], 2);
+    assert!(passes[4]["ms_per_call"].as_f64().unwrap() > 0.0);
 }

@@ -98,14 +98,21 @@ fn drag_parity(p: &Params, st: &State, label: &str) -> Rates {
     let mut g = Grid::default();
     let mut cpu = Rates::new(st.len());
     CpuSolver::compute_rates(st, &mut g, p, &mut cpu);
-    check(&format!("{label} drag_rate"), &s1(&rate), &s1(&cpu.drag_rate));
+    check(
+        &format!("{label} drag_rate"),
+        &s1(&rate),
+        &s1(&cpu.drag_rate),
+    );
     check(&format!("{label} acc_free"), &v2(&free), &v2(&cpu.acc_free));
     check(&format!("{label} acc"), &v2(&acc), &v2(&cpu.acc));
     // The drag changed the accelerations it should: water and soil in contact.
     let changed = (0..st.len())
         .filter(|&i| is_mobile(st.kind[i]) && cpu.acc[i] != cpu.acc_free[i])
         .count();
-    assert!(changed > 100, "{label}: the drag changed {changed} accelerations");
+    assert!(
+        changed > 100,
+        "{label}: the drag changed {changed} accelerations"
+    );
     cpu
 }
 
@@ -152,7 +159,10 @@ fn implicit_drag_matches_cpu_on_kodaka() {
             .collect();
         x.sort_by(f32::total_cmp);
         let median = x[x.len() / 2];
-        eprintln!("{label}: median Lambda tau {median:.3} over {} particles", x.len());
+        eprintln!(
+            "{label}: median Lambda tau {median:.3} over {} particles",
+            x.len()
+        );
         // Both branches of drag_factors: mostly the series below 0.5, the exponential above.
         if scale < 1.0 {
             assert!(median < 0.1, "{label}: median Lambda tau {median}");

@@ -619,7 +619,10 @@ fn pass_timing_leaves_the_run_unchanged() {
         timed.advance(INF, 30).unwrap();
         let passes = seepsph::bench::pass_times(timed.as_mut(), &params, 3, 1.0).unwrap();
         let names: Vec<&str> = passes.iter().map(|p| p.pass.as_str()).collect();
-        let expected: Vec<&str> = seepsph::solver::PASSES.iter().map(|p| p.0).collect();
+        let expected: Vec<&str> = seepsph::solver::passes(&params)
+            .iter()
+            .map(|p| p.0)
+            .collect();
         assert_eq!(names, expected, "{backend}: the passes timed");
         for p in &passes {
             assert!(

@@ -34,7 +34,10 @@ fn the_pair_factors_match_their_closed_forms() {
         worst.0 = worst.0.max((p as f64 / phi - 1.0).abs());
         worst.1 = worst.1.max((s as f64 / psi - 1.0).abs());
     }
-    eprintln!("worst relative error: phi {:.2e}, psi {:.2e}", worst.0, worst.1);
+    eprintln!(
+        "worst relative error: phi {:.2e}, psi {:.2e}",
+        worst.0, worst.1
+    );
     assert!(worst.0 < 2e-6 && worst.1 < 2e-6, "{worst:?}");
     assert_eq!(drag_factors(0.0), (1.0, 0.5));
 }
@@ -141,11 +144,19 @@ fn the_leapfrog_relaxes_a_pair_by_the_exponential_per_step() {
         let y = 1.0 - (-x).exp();
         eprintln!("scale {scale}: x = {x:.4}, w = {w:?}");
         let first = (1.0 - 0.5 * y).powi(2);
-        assert!((w[1] / w[0] - first).abs() < 1e-4, "first step {}", w[1] / w[0]);
+        assert!(
+            (w[1] / w[0] - first).abs() < 1e-4,
+            "first step {}",
+            w[1] / w[0]
+        );
         if x < 5.0 {
             for n in 1..4 {
                 let r = w[n + 1] / w[n];
-                assert!((r - (1.0 - y)).abs() < 1e-3, "step {n}: ratio {r} vs e^-x {}", 1.0 - y);
+                assert!(
+                    (r - (1.0 - y)).abs() < 1e-3,
+                    "step {n}: ratio {r} vs e^-x {}",
+                    1.0 - y
+                );
             }
         } else {
             // Relaxed within two steps to f32 rounding of w0.
@@ -188,7 +199,10 @@ fn a_column_at_k_1e_6_carries_darcys_flux_at_the_cfl_step() {
             dt / explicit_limit,
             q / (k * i)
         );
-        assert!(dt > 100.0 * explicit_limit, "dt {dt} limit {explicit_limit}");
+        assert!(
+            dt > 100.0 * explicit_limit,
+            "dt {dt} limit {explicit_limit}"
+        );
         assert!(
             (q / (k * i) - 1.0).abs() < 0.05,
             "step {step}: flux {q:e} against k i = {:e} (i = {i})",

@@ -13,6 +13,7 @@ fn opts(out: PathBuf, root: PathBuf) -> Options {
         fine: false,
         root,
         integrator: None,
+        drag: None,
         cfl: None,
     }
 }
@@ -39,6 +40,7 @@ fn hydrostatic_quick_with_the_leapfrog() {
     )
     .unwrap();
     assert_eq!(j["integrator"], "leapfrog");
+    assert_eq!(j["drag"], "as in the case files");
     let s: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("v/hydrostatic/run/summary.json")).unwrap(),
     )
@@ -47,6 +49,7 @@ fn hydrostatic_quick_with_the_leapfrog() {
         s["integrator"], "leapfrog",
         "summary.json names the integrator"
     );
+    assert_eq!(s["drag"], "explicit", "summary.json names the drag");
 }
 
 #[test]

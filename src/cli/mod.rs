@@ -91,6 +91,7 @@ pub fn validate(a: ValidateArgs) -> ExitCode {
         fine: a.fine,
         root: PathBuf::from("."),
         integrator: a.integrator,
+        drag: a.drag,
         cfl: a.cfl,
     };
     match validate::run_cases(&a.names, &opts) {

@@ -4,7 +4,7 @@
 //! for the run loop.
 
 use super::{density, drag, filter, inflow, integrate, momentum, stress, timestep, Rates};
-use crate::physics::{Params, KIND_NAMES};
+use crate::physics::{Params, DRAG_IMPLICIT, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
     check_state, dt_floor, flow, is_filter_step, leapfrog, phases, Carried, InflowState, Phases,
@@ -85,7 +85,7 @@ impl CpuSolver {
         drag::drag(state, drag_vel[1], grid, p, rates);
     }
 
-    /// Mean wall time [s] of each pass of a step (`PASSES`), each run alone `reps` times on
+    /// Mean wall time [s] of each pass of a step (`passes`), each run alone `reps` times on
     /// the current state, in that order: where a step's time goes. Overwrites the grid and
     /// the rates only (the next step recomputes both); the state is untouched.
     pub fn pass_times(&mut self, reps: u32) -> Vec<f64> {
@@ -104,12 +104,17 @@ impl CpuSolver {
         let t_density = timed(&mut || density::density_strain_rate(st, grid, &p, rates));
         let t_stress = timed(&mut || stress::stress_rate(st, &p, rates));
         let t_momentum = timed(&mut || momentum::momentum(st, &st.vel, grid, &p, rates));
+        let t_drag = timed(&mut || drag::drag(st, &st.vel, grid, &p, rates));
         let mut dt = 0.0;
         let t_dt = timed(&mut || dt = timestep::time_step(st, rates, &p, self.phases));
         let dt = if dt.is_finite() { dt } else { 0.0 };
         let t_int =
             timed(&mut || integrate::integrate(st, rates, dt, Stage::Predictor, &p, &mut out));
-        vec![t_grid, t_density, t_stress, t_momentum, t_dt, t_int]
+        let mut t = vec![t_grid, t_density, t_stress, t_momentum, t_dt, t_int];
+        if p.drag == DRAG_IMPLICIT {
+            t.insert(4, t_drag);
+        }
+        t
     }
 
     /// One step of the case's integrator; the time step is chosen from the rates at y^n

@@ -238,6 +238,8 @@ pub struct Summary {
     /// `run.integrator`, and its force evaluations (momentum passes) per step.
     pub integrator: String,
     pub force_evaluations_per_step: u32,
+    /// `run.drag`: "explicit" or "implicit".
+    pub drag: String,
     /// Smallest and largest dt [s]; `dt_min` leaves out the steps shortened to land on an
     /// output time, whose smallest is `dt_min_landing` (null when none was).
     pub dt_min: f64,

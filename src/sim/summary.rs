@@ -50,6 +50,7 @@ pub(super) fn summary(
             0.0
         },
         integrator: case.run.integrator.clone(),
+        drag: case.run.drag.clone(),
         force_evaluations_per_step: crate::solver::force_evaluations(opts.params),
         dt_min: if steps > 0 && dt_min.is_finite() {
             dt_min

@@ -19,32 +19,34 @@
 //! phi* and phi^{n+1}, as on both stages of the predictor-corrector; the half kick is no
 //! state and takes none of them.
 
-use crate::physics::{Params, INTEGRATOR_LEAPFROG};
+use crate::physics::{Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG};
 use glam::Vec2;
 
 /// The passes of a step as `pass_times` (both backends) reports them, with the number of
-/// calls one predictor-corrector step makes of each (the module doc's order).
-pub const PASSES: [(&str, u32); 6] = [
+/// calls one predictor-corrector step with the implicit drag makes of each (the module
+/// doc's order).
+pub const PASSES: [(&str, u32); 7] = [
     ("grid", 2),
     ("density_strain_rate", 2),
     ("stress_rate", 2),
     ("momentum", 2),
+    ("drag", 2),
     ("time_step", 1),
     ("integrate", 2),
 ];
 
-/// `PASSES` with the calls per step of the case's integrator: the leapfrog evaluates the
-/// rates (grid, density, stress, momentum) once and integrates twice.
-pub fn passes(p: &Params) -> [(&'static str, u32); 6] {
-    let mut out = PASSES;
-    if leapfrog(p) {
-        for (name, calls) in out.iter_mut() {
-            if *name != "integrate" {
-                *calls = 1;
-            }
-        }
-    }
-    out
+/// `PASSES` with the calls per step of the case's integrator and drag: the leapfrog
+/// evaluates the rates (grid, density, stress, momentum, drag) once and integrates twice;
+/// the explicit drag has no drag pass (the momentum pass adds it).
+pub fn passes(p: &Params) -> Vec<(&'static str, u32)> {
+    PASSES
+        .iter()
+        .filter(|(name, _)| *name != "drag" || p.drag == DRAG_IMPLICIT)
+        .map(|&(name, calls)| {
+            let once = leapfrog(p) && name != "integrate";
+            (name, if once { 1 } else { calls })
+        })
+        .collect()
 }
 
 /// Force evaluations (momentum passes) per step.

@@ -64,10 +64,13 @@ impl Ctx<'_> {
         Ok(c)
     }
 
-    /// `--integrator` and `--cfl` on a loaded case (validated with it).
+    /// `--integrator`, `--drag` and `--cfl` on a loaded case (validated with it).
     fn apply_overrides(&self, c: &mut CaseFile) {
         if let Some(i) = &self.opts.integrator {
             c.run.integrator = i.clone();
+        }
+        if let Some(d) = &self.opts.drag {
+            c.run.drag = d.clone();
         }
         if let Some(cfl) = self.opts.cfl {
             c.run.cfl = cfl;

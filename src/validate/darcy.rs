@@ -20,14 +20,20 @@ pub const FILE: &str = "cases/darcy_steady.toml";
 pub const FALLING: &str = "cases/darcy_column.toml";
 pub const CASE_FILES: &[&str] = &[FILE, FALLING];
 pub const TOLERANCE: f64 = 0.05;
-/// (inflow level m, permeability m/s): i = 2 and 3 at each k, and i = 3 at the sand's k.
+/// (inflow level m, permeability m/s): i = 2 and 3 at each k, and i = 3 at the sand's k
+/// and at a silt's 1e-5.
 pub const RUNS: &[(f64, f64)] = &[
     (0.30, 1.0e-2),
     (0.40, 1.0e-2),
     (0.30, 2.5e-3),
     (0.40, 2.5e-3),
     (0.40, 5.0e-4),
+    (0.40, 1.0e-5),
 ];
+/// Runs at a permeability below this take the implicit drag (`run.drag`) whatever
+/// `--drag` says: the explicit drag's step limit falls with k (2.4e-6 s at 1e-5 m/s, 17 times
+/// below this case's CFL step).
+pub const IMPLICIT_BELOW: f64 = 1.0e-4;
 /// The falling head is fitted after this start (the column starts at rest).
 pub const FALLING_FROM: f64 = 0.1;
 
@@ -125,6 +131,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             // came out 4-8 % high (measured with the full-volume pore water, 2026-12-15).
             Ok(())
         })?;
+        let mut case = case;
+        if k < IMPLICIT_BELOW {
+            case.run.drag = "implicit".into();
+        }
         let layer = held_layer(&case)?;
         let (y0, y1) = (layer.y[0], layer.y[1]);
         let width = layer.x[1] - layer.x[0];
@@ -155,8 +165,13 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
         let (q, i) = (mean(&qs), mean(&is));
         let q_out = counter_flux(&info.dir, rho_w, width, 0.5 * t_end, t_end)?;
+        let drag = if case.run.drag == "implicit" {
+            ", implicit drag"
+        } else {
+            ""
+        };
         checks.push(Check::new(
-            format!("crossing flux / k i, k = {k} m/s, i = {i:.2}"),
+            format!("crossing flux / k i, k = {k} m/s, i = {i:.2}{drag}"),
             q,
             k * i,
             ErrorKind::Relative,
@@ -165,9 +180,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         ));
         pts.push((k * i, q));
         notes.push(format!(
-            "level {level} m, k = {k}: q = {q:.4e} m/s (outflow counters {q_out:.4e}), i = {i:.3} \
-             fitted over {} samples",
-            qs.len()
+            "level {level} m, k = {k}{drag}: q = {q:.4e} m/s (outflow counters {q_out:.4e}), i = \
+             {i:.3} fitted over {} samples, mean dt {:.3e} s",
+            qs.len(),
+            info.t_end / info.steps.max(1) as f64
         ));
         runs.push(info);
     }

@@ -45,6 +45,8 @@ pub struct Options {
     pub root: PathBuf,
     /// `--integrator`: every case's `run.integrator` set to this (None: as in the files).
     pub integrator: Option<String>,
+    /// `--drag`: every case's `run.drag` set to this (None: as in the files).
+    pub drag: Option<String>,
     /// `--cfl`: every case's `run.cfl` set to this (None: as in the files).
     pub cfl: Option<f64>,
 }
@@ -200,6 +202,10 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
         fine: opts.fine && !opts.quick,
         integrator: opts
             .integrator
+            .clone()
+            .unwrap_or_else(|| "as in the case files".into()),
+        drag: opts
+            .drag
             .clone()
             .unwrap_or_else(|| "as in the case files".into()),
         cfl: opts.cfl,

@@ -117,6 +117,8 @@ pub struct Report {
     pub fine: bool,
     /// `--integrator`, or "as in the case files".
     pub integrator: String,
+    /// `--drag`, or "as in the case files".
+    pub drag: String,
     /// `--cfl`; null: as in the case files.
     pub cfl: Option<f64>,
     pub backend: Backend,

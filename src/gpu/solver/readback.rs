@@ -11,7 +11,7 @@ use crate::solver::{leapfrog, Carried, InflowState, StepError};
 use crate::state::State;
 
 impl GpuSolver {
-    /// Mean wall time [s] of each pass of a step (`cpu::PASSES`, in order), each recorded
+    /// Mean wall time [s] of each pass of a step (`solver::passes`, in order), each recorded
     /// `reps` times on set `current` into one command buffer, submitted and waited for.
     /// Overwrites the rates, the other set and the clock: restore a snapshot after it.
     pub fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
@@ -26,11 +26,17 @@ impl GpuSolver {
             });
             f(&mut pass);
         };
-        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 6] = [
+        let drag = |enc: &mut wgpu::CommandEncoder| {
+            if let (Some(d), Some(groups)) = (&ps.drag, &g.drag) {
+                in_pass(enc, &|pass| d.encode(pass, &groups[0], n));
+            }
+        };
+        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 7] = [
             &|enc| self.grids[k].encode(&ps.grid, enc),
             &|enc| in_pass(enc, &|pass| ps.density.encode(pass, &g.density, n)),
             &|enc| in_pass(enc, &|pass| ps.stress.encode(pass, &g.stress, n)),
             &|enc| in_pass(enc, &|pass| ps.momentum.encode(pass, &g.momentum, n)),
+            &drag,
             &|enc| in_pass(enc, &|pass| ps.timestep.encode(pass, &g.timestep, n)),
             &|enc| {
                 in_pass(enc, &|pass| {
@@ -38,6 +44,12 @@ impl GpuSolver {
                 })
             },
         ];
+        // The drag pass only with the implicit drag (`solver::passes`).
+        let records = records
+            .into_iter()
+            .enumerate()
+            .filter(|&(i, _)| i != 4 || ps.drag.is_some())
+            .map(|(_, r)| r);
         let device = &self.ctx.device;
         let wait = || {
             device
@@ -45,7 +57,7 @@ impl GpuSolver {
                 .map(|_| ())
                 .map_err(|e| format!("waiting for the GPU failed: {e}"))
         };
-        let mut times = Vec::with_capacity(records.len());
+        let mut times = Vec::with_capacity(7);
         let mut fault = None;
         for record in records {
             // Drain earlier work so that only this pass is timed.
