@@ -530,6 +530,36 @@ fn check_prints_derived_constants() {
     assert!(out.contains("c_soil = "), "soil constants:\n{out}");
 }
 
+/// At k = 1e-6 m/s the explicit drag sets dt0 (2.4e-7 s); with `run.drag = "implicit"` the
+/// drag's time scale is shown as not limiting and dt0 is the CFL step.
+#[test]
+fn check_shows_the_implicit_drag_as_not_limiting() {
+    let dt0 = |out: &str| -> (f64, f64) {
+        let line = out.lines().find(|l| l.starts_with("time step")).unwrap();
+        let num = |key: &str| -> f64 {
+            let rest = &line[line.find(key).unwrap() + key.len()..];
+            rest.split([' ', ',', ')']).next().unwrap().parse().unwrap()
+        };
+        (num("dt0 = "), num("CFL "))
+    };
+    let args = [
+        "check",
+        "cases/darcy_steady.toml",
+        "--set",
+        "soil.permeability=1e-6",
+    ];
+    let o = seepsph(&args);
+    assert_code(&o, 0, "check explicit");
+    let (dt, cfl) = dt0(&text(&o.stdout));
+    assert!(dt < 0.01 * cfl, "explicit: dt0 {dt} CFL {cfl}");
+    let o = seepsph(&[&args[..], &["--set", "run.drag=implicit"]].concat());
+    assert_code(&o, 0, "check implicit");
+    let out = text(&o.stdout);
+    assert!(out.contains("implicit, not limiting"), "{out}");
+    let (dt, cfl) = dt0(&out);
+    assert_eq!(dt, cfl, "implicit: dt0 is the CFL step");
+}
+
 // ---------------------------------------------------------------------------------------------
 // 6. A run that fails: exit 1, the error in stderr and in summary.json, series.csv kept.
 

@@ -10,8 +10,9 @@
 //! or (leapfrog, `solver::schedule`, the rates carried from the step before)
 //!   [grid -> soil_filter ->] time_step -> integrate(KickDrift), keep_half -> grid ->
 //!   density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
-//! with `run.drag = "implicit"` the drag pass after each momentum, and the EOS and the Mohr-Coulomb return at the end of each integrate. The step itself
-//! is `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.
+//! with `run.drag = "implicit"` the drag pass (`drag`) after each momentum, and the EOS and
+//! the Mohr-Coulomb return at the end of each integrate. The step itself is
+//! `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.
 
 pub mod density;
 pub mod drag;
