@@ -66,9 +66,14 @@ struct Params {
     soil_walls: u32,
     // Host only (solver::schedule): 0 predictor-corrector, 1 leapfrog.
     integrator: u32,
-    // 0 explicit drag (in momentum), 1 implicit (drag.wgsl; physics::drag).
+    // DRAG_EXPLICIT (in momentum) or DRAG_IMPLICIT (drag.wgsl; physics::drag).
     drag: u32,
 }
+
+// Params::drag (physics::drag): with the implicit drag the momentum pass leaves the drag
+// to drag.wgsl.
+const DRAG_EXPLICIT: u32 = 0u;
+const DRAG_IMPLICIT: u32 = 1u;
 
 // Particle kinds (src/physics/mod.rs).
 const KIND_WATER: u32 = 0u;

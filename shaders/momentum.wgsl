@@ -41,8 +41,6 @@
 // writes nothing, so the rates the leapfrog carries stay.
 @group(0) @binding(16) var<uniform> gate: Clock;
 
-// With the implicit drag the momentum pass leaves the drag to drag.wgsl.
-const DRAG_IMPLICIT: u32 = 1u;
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into

@@ -169,8 +169,8 @@ pub struct ValidateArgs {
     /// Run every case with this integrator (`run.integrator`; default: as in the case files).
     #[arg(long, value_parser = ["predictor_corrector", "leapfrog"])]
     pub integrator: Option<String>,
-    /// Run every case with this drag (`run.drag`; default: as in the case files; the
-    /// low-permeability runs of darcy and quick_condition are implicit either way).
+    /// Run every case with this drag (`run.drag`; default: as in the case files; darcy's
+    /// k = 1e-5 m/s run is implicit either way).
     #[arg(long, value_parser = ["explicit", "implicit"])]
     pub drag: Option<String>,
     /// Run every case with this Courant number (`run.cfl`, 0 < cfl < 1; default: as in the

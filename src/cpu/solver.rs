@@ -4,11 +4,11 @@
 //! for the run loop.
 
 use super::{density, drag, filter, inflow, integrate, momentum, stress, timestep, Rates};
-use crate::physics::{Params, DRAG_IMPLICIT, KIND_NAMES};
+use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
-    check_state, dt_floor, flow, is_filter_step, leapfrog, phases, Carried, InflowState, Phases,
-    Stage, StepError,
+    check_state, dt_floor, flow, has_pass, is_filter_step, leapfrog, phases, Carried, InflowState,
+    Phases, Stage, StepError, PASSES,
 };
 use crate::state::State;
 use glam::Vec2;
@@ -110,11 +110,13 @@ impl CpuSolver {
         let dt = if dt.is_finite() { dt } else { 0.0 };
         let t_int =
             timed(&mut || integrate::integrate(st, rates, dt, Stage::Predictor, &p, &mut out));
-        let mut t = vec![t_grid, t_density, t_stress, t_momentum, t_dt, t_int];
-        if p.drag == DRAG_IMPLICIT {
-            t.insert(4, t_drag);
-        }
-        t
+        let t = [t_grid, t_density, t_stress, t_momentum, t_drag, t_dt, t_int];
+        PASSES
+            .iter()
+            .zip(t)
+            .filter(|((name, _), _)| has_pass(&p, name))
+            .map(|(_, t)| t)
+            .collect()
     }
 
     /// One step of the case's integrator; the time step is chosen from the rates at y^n

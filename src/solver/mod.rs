@@ -15,7 +15,9 @@ pub use eos::eos_all;
 pub use error::StepError;
 pub use flow::InflowState;
 pub use limits::{check_state, dt_floor, phases, Phases};
-pub use schedule::{force_evaluations, is_filter_step, leapfrog, passes, Carried, Stage, PASSES};
+pub use schedule::{
+    force_evaluations, has_pass, is_filter_step, leapfrog, passes, Carried, Stage, PASSES,
+};
 
 use crate::output::checkpoint::SolverSnapshot;
 use crate::output::Adapter;

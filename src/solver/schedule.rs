@@ -41,12 +41,18 @@ pub const PASSES: [(&str, u32); 7] = [
 pub fn passes(p: &Params) -> Vec<(&'static str, u32)> {
     PASSES
         .iter()
-        .filter(|(name, _)| *name != "drag" || p.drag == DRAG_IMPLICIT)
+        .filter(|(name, _)| has_pass(p, name))
         .map(|&(name, calls)| {
             let once = leapfrog(p) && name != "integrate";
             (name, if once { 1 } else { calls })
         })
         .collect()
+}
+
+/// Whether a step of the case runs the pass `name` of `PASSES` (the drag pass only with the
+/// implicit drag).
+pub fn has_pass(p: &Params, name: &str) -> bool {
+    name != "drag" || p.drag == DRAG_IMPLICIT
 }
 
 /// Force evaluations (momentum passes) per step.

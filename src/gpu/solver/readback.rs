@@ -6,7 +6,7 @@ use super::GpuSolver;
 use crate::gpu::buffers::{GpuParticles, GpuRates};
 use crate::gpu::timestep::Clock;
 use crate::physics::{KIND_IDLE, KIND_WATER};
-use crate::solver::{leapfrog, Carried, InflowState, StepError};
+use crate::solver::{has_pass, leapfrog, Carried, InflowState, StepError, PASSES};
 
 use crate::state::State;
 
@@ -44,11 +44,11 @@ impl GpuSolver {
                 })
             },
         ];
-        // The drag pass only with the implicit drag (`solver::passes`).
-        let records = records
-            .into_iter()
-            .enumerate()
-            .filter(|&(i, _)| i != 4 || ps.drag.is_some())
+        // In `PASSES` order, those the case's step runs (`solver::passes`).
+        let records = PASSES
+            .iter()
+            .zip(records)
+            .filter(|((name, _), _)| has_pass(&self.params, name))
             .map(|(_, r)| r);
         let device = &self.ctx.device;
         let wait = || {
