@@ -125,6 +125,72 @@ pub fn case_at(case: &CaseFile, dx: f64) -> Result<CaseFile, crate::case::CaseEr
     Ok(c)
 }
 
+/// How a backend's cost grows with the particle count: the least-squares slope b of
+/// ln(wall time per step) against ln(particles) over its runs (time per step ∝ N^b; b = 1
+/// is linear).
+#[derive(Debug, Clone, Serialize)]
+pub struct Growth {
+    pub backend: String,
+    pub exponent: f64,
+    pub resolutions: usize,
+    pub particles_min: usize,
+    pub particles_max: usize,
+}
+
+/// The cost growth of each backend with runs at two or more particle counts.
+pub fn growth(results: &[BenchResult]) -> Vec<Growth> {
+    let mut backends: Vec<&str> = Vec::new();
+    for r in results {
+        if !backends.contains(&r.backend.as_str()) {
+            backends.push(&r.backend);
+        }
+    }
+    backends
+        .into_iter()
+        .filter_map(|b| {
+            let pts: Vec<(f64, f64)> = results
+                .iter()
+                .filter(|r| r.backend == b && r.steps > 0 && r.particles > 0)
+                .map(|r| {
+                    let per_step = r.wall_s / r.steps as f64;
+                    ((r.particles as f64).ln(), per_step.ln())
+                })
+                .collect();
+            let n = pts.len() as f64;
+            let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+            let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+            let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+            let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+            // At least two distinct particle counts (sxx > 0) to fit a slope.
+            (pts.len() >= 2 && sxx > 1e-12).then(|| {
+                let counts = results
+                    .iter()
+                    .filter(|r| r.backend == b)
+                    .map(|r| r.particles);
+                Growth {
+                    backend: b.into(),
+                    exponent: sxy / sxx,
+                    resolutions: pts.len(),
+                    particles_min: counts.clone().min().unwrap_or(0),
+                    particles_max: counts.max().unwrap_or(0),
+                }
+            })
+        })
+        .collect()
+}
+
+/// The lines `bench` prints under its table for `growth`.
+pub fn growth_lines(g: &[Growth]) -> String {
+    g.iter()
+        .map(|g| {
+            format!(
+                "cost growth {}: time per step ∝ N^{:.3} over {} runs, {} to {} particles\n",
+                g.backend, g.exponent, g.resolutions, g.particles_min, g.particles_max
+            )
+        })
+        .collect()
+}
+
 /// The table `bench` prints: one row per run, and the GPU/CPU ratio of each resolution.
 pub fn table(results: &[BenchResult]) -> String {
     let mut out = format!(
@@ -198,4 +264,43 @@ pub fn pass_table(results: &[BenchResult]) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(backend: &str, particles: usize, wall_s: f64) -> BenchResult {
+        BenchResult {
+            backend: backend.into(),
+            adapter: String::new(),
+            dx: 1.0 / particles as f64,
+            particles,
+            steps: 10,
+            wall_s,
+            particle_steps_per_s: 0.0,
+            integrator: String::new(),
+            force_evaluations_per_step: 1,
+            drag: String::new(),
+            passes: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn growth_fits_the_exponent_of_time_against_particles() {
+        // cpu: time ∝ N (plus a constant factor), gpu: ∝ N^1.5; one run alone: no fit.
+        let mut r = Vec::new();
+        for n in [6_000, 20_000, 90_000, 500_000] {
+            r.push(run("cpu", n, 3e-7 * n as f64));
+            r.push(run("gpu", n, 1e-8 * (n as f64).powf(1.5)));
+        }
+        r.push(run("other", 1000, 1.0));
+        let g = growth(&r);
+        assert_eq!(g.len(), 2);
+        assert_eq!((g[0].backend.as_str(), g[0].resolutions), ("cpu", 4));
+        assert!((g[0].exponent - 1.0).abs() < 1e-9, "{}", g[0].exponent);
+        assert!((g[1].exponent - 1.5).abs() < 1e-9, "{}", g[1].exponent);
+        assert_eq!((g[1].particles_min, g[1].particles_max), (6_000, 500_000));
+        assert!(growth_lines(&g).contains("cost growth cpu: time per step ∝ N^1.000 over 4 runs"));
+    }
 }

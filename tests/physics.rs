@@ -241,6 +241,10 @@ fn neighbour_search_equals_brute_force() {
         let x = st.pos[k];
         st.push(x, KIND_SOIL, 1540.0, [0.0; 4]); // coincident
     }
+    // A clump of 70 at one point: more neighbours than the neighbour list's first stride.
+    for _ in 0..70 {
+        st.push(Vec2::new(0.5, 0.5), KIND_SOIL, 1540.0, [0.0; 4]);
+    }
     for k in 0..40 {
         let t = k as f32 / 40.0;
         st.push(Vec2::new(t, 0.0), KIND_WALL, 1000.0, [0.0; 4]);
@@ -272,6 +276,32 @@ fn neighbour_search_equals_brute_force() {
             .filter(|&j| (st.pos[i] - st.pos[j]).length_squared() < s2)
             .collect();
         assert_eq!(got, want, "neighbours of {i}");
+    }
+    // The CPU's neighbour list: for every water and soil particle the cell scan's neighbours
+    // in the scan's order with the kernel's W and F; none for walls. The soil
+    // clump holds more neighbours than the first stride, so the list has grown.
+    let first_stride = (1.25 * std::f32::consts::PI * (p.support / p.dx).powi(2)) as usize + 8;
+    assert!(
+        grid.stride > first_stride,
+        "stride {} not grown",
+        grid.stride
+    );
+    for i in 0..st.len() {
+        let mut scan = Vec::new();
+        grid.for_each_neighbour(st.pos[i], &st.pos, &p, |j, d, r2| scan.push((j, d, r2)));
+        let mut list = Vec::new();
+        grid.for_each_pair(i, &st.pos, |j, d, r2, w, f| list.push((j, d, r2, w, f)));
+        if st.kind[i] == KIND_WALL {
+            assert!(list.is_empty(), "wall {i} has a list");
+            continue;
+        }
+        assert!(list.len() <= grid.stride);
+        assert_eq!(list.len(), scan.len(), "list of {i}");
+        for (&(j, d, r2), &(lj, ld, lr2, w, f)) in scan.iter().zip(&list) {
+            assert_eq!((j, d, r2), (lj, ld, lr2), "pair ({i}, {j})");
+            assert_eq!(w.to_bits(), wendland_w(r2, &p).to_bits());
+            assert_eq!(f.to_bits(), wendland_grad_factor(r2, &p).to_bits());
+        }
     }
 }
 

@@ -90,11 +90,13 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
         }
     }
     print!("{}", seepsph::bench::table(&results));
+    let growth = seepsph::bench::growth(&results);
+    print!("{}", seepsph::bench::growth_lines(&growth));
     if passes {
         print!("\n{}", seepsph::bench::pass_table(&results));
     }
     if let Some(path) = json {
-        let v = serde_json::json!({ "case": base.name, "results": results });
+        let v = serde_json::json!({ "case": base.name, "results": results, "growth": growth });
         let text = serde_json::to_string_pretty(&v).expect("results serialise");
         if let Err(e) = seepsph::output::write_atomic(path, text.as_bytes()) {
             eprintln!("error: writing {}: {e}", path.display());

@@ -17,11 +17,10 @@
 //!   the skeleton's velocity there, from the soil's and the water's cover of its support and
 //!   the soil particles' porosity (`physics::skeleton_porosity` of their `rho_kin`).
 
-use super::Rates;
+use super::{particle_terms, Rates};
 use crate::physics::{
-    is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall,
-    kernel::{wendland_grad_factor, wendland_w},
-    skeleton_porosity, soil_wall_velocity, Params, KIND_WATER,
+    is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
+    KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::water_transport;
@@ -34,19 +33,34 @@ use rayon::prelude::*;
 /// is not diffused away from rho0 g (H - y):
 /// 2 delta h c0 V_j (rho_i - rho_j - rho0 g (y_j - y_i)/c0^2) F r^2 / (r^2 + 0.01 h^2),
 /// with grad_i W_ij = F (x_i - x_j).
+/// `vol_j` = m / rho_j.
 #[inline]
-pub fn delta_diffusion(rho_i: f32, rho_j: f32, d: Vec2, r2: f32, f: f32, p: &Params) -> f32 {
+pub fn delta_diffusion(
+    rho_i: f32,
+    rho_j: f32,
+    vol_j: f32,
+    d: Vec2,
+    r2: f32,
+    f: f32,
+    p: &Params,
+) -> f32 {
     let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w); // d.y = y_i - y_j
     let psi = rho_i - rho_j + hydro;
-    2.0 * p.delta_w * p.h * p.c_w * (p.mass_w / rho_j) * psi * f * r2 / (r2 + 0.01 * p.h * p.h)
+    2.0 * p.delta_w * p.h * p.c_w * vol_j * psi * f * r2 / (r2 + 0.01 * p.h * p.h)
 }
 
 // CPU only: the per-particle body that the shader runs inline in density_strain_rate.
 /// Per particle: (D rho / Dt, velocity gradient, pore pressure, transport). The pore
 /// pressure is that at a soil particle; transport is [n, v_s] at a water particle
-/// (`solver::transport`).
+/// (`solver::transport`). `terms` are `cpu::particle_terms`.
 #[inline]
-fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f32, [f32; 4]) {
+fn particle(
+    i: usize,
+    st: &State,
+    terms: &[[f32; 4]],
+    grid: &Grid,
+    p: &Params,
+) -> (f32, [f32; 4], f32, [f32; 4]) {
     let ki = st.kind[i];
     if !is_mobile(ki) {
         return (0.0, [0.0; 4], 0.0, FREE);
@@ -64,7 +78,7 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
     let mut w_sum = 0.0f32;
     let (mut soil_cover, mut soil_vel, mut soil_solid) = (0.0f32, Vec2::ZERO, 0.0f32);
     let mut water_cover = 0.0f32;
-    grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, d, r2| {
+    grid.for_each_pair(i, &st.pos, |j, d, r2, w_ij, f_ij| {
         let kj = st.kind[j];
         let same = if water {
             kj == KIND_WATER
@@ -77,7 +91,7 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
             is_soil_wall(kj)
         };
         if same || wall {
-            let f = wendland_grad_factor(r2, p);
+            let f = f_ij;
             let g = d * f;
             let vj = if water || same {
                 st.vel[j]
@@ -90,27 +104,24 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
             let du = if water { st.vel_adv[j] - ui } else { dv };
             drho -= mass * du.dot(g);
             if same && water && p.delta_w > 0.0 {
-                drho += delta_diffusion(rho_i, st.rho[j], d, r2, f, p);
+                drho += delta_diffusion(rho_i, st.rho[j], terms[j][0], d, r2, f, p);
             }
-            let gv = if water {
-                g * (mass / if same { st.rho[j] } else { rho_i })
-            } else {
-                g * (mass / if same { st.rho_kin[j] } else { st.rho_kin[i] })
-            };
+            // V_j = m / rho_j (m / rho_kin for soil); walls mirror i's.
+            let gv = g * terms[if same { j } else { i }][0];
             l[0] += dv.x * gv.x;
             l[1] += dv.x * gv.y;
             l[2] += dv.y * gv.x;
             l[3] += dv.y * gv.y;
             if same && water {
-                water_cover += wendland_w(r2, p) * (p.mass_w / st.rho[j]);
+                water_cover += w_ij * terms[j][0];
             }
         } else if water && is_porous(kj) {
-            let w = wendland_w(r2, p) * (p.dx * p.dx);
+            let w = w_ij * (p.dx * p.dx);
             soil_cover += w;
             soil_vel += st.vel[j] * w;
-            soil_solid += w * (1.0 - skeleton_porosity(st.rho_kin[j], p));
+            soil_solid += w * (1.0 - terms[j][1]);
         } else if !water && kj == KIND_WATER {
-            let w = wendland_w(r2, p) * (p.mass_w / st.rho[j]);
+            let w = w_ij * terms[j][0];
             pw_sum += w * st.pressure[j];
             w_sum += w;
         }
@@ -127,6 +138,8 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, [f32; 4], f3
 const FREE: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 
 pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates) {
+    let mut terms = std::mem::take(&mut out.terms);
+    particle_terms(st, p, &mut terms);
     out.drho
         .par_iter_mut()
         .zip(out.grad_v.par_iter_mut())
@@ -134,6 +147,7 @@ pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates)
         .zip(out.transport.par_iter_mut())
         .enumerate()
         .for_each(|(i, (((drho, gv), pore), t))| {
-            (*drho, *gv, *pore, *t) = particle(i, st, grid, p);
+            (*drho, *gv, *pore, *t) = particle(i, st, &terms, grid, p);
         });
+    out.terms = terms;
 }

@@ -17,8 +17,8 @@
 
 use super::Rates;
 use crate::physics::{
-    drag_coefficient, drag_factors, drag_horizon, is_porous, is_soil_phase, kernel::wendland_w,
-    skeleton_porosity, soil_drag_share, Params, DRAG_IMPLICIT, KIND_WATER,
+    drag_factors, drag_horizon, is_porous, is_soil_phase, soil_drag_share, Params, DRAG_IMPLICIT,
+    KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::drag_scale;
@@ -37,12 +37,11 @@ pub fn effective_relative_velocity(a: usize, j: usize, dv: &[Vec2], r: &Rates, t
 fn water_drag(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
     let tau = drag_horizon(p);
     let mut drag = Vec2::ZERO;
-    grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, _d, r2| {
+    grid.for_each_pair(i, &st.pos, |j, _d, _r2, w_ij, _f_ij| {
         if is_porous(st.kind[j]) {
-            let d_j = drag_coefficient(skeleton_porosity(st.rho_kin[j], p), p);
-            let vol = p.mass_s / st.rho_kin[j];
+            let [vol, _, d_j, _] = r.terms[j];
             let w = effective_relative_velocity(i, j, dv, r, tau);
-            drag += w * (vol * wendland_w(r2, p) * d_j);
+            drag += w * (vol * w_ij * d_j);
         }
     });
     -drag * (drag_scale(r.transport[i]) / st.rho[i])
@@ -51,18 +50,18 @@ fn water_drag(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Ra
 /// The drag acceleration of soil-phase particle i.
 fn soil_drag(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> Vec2 {
     let tau = drag_horizon(p);
-    let n_i = skeleton_porosity(st.rho_kin[i], p);
+    let [_, n_i, d_i, _] = r.terms[i];
     let mut drag = Vec2::ZERO;
-    grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, _d, r2| {
+    grid.for_each_pair(i, &st.pos, |j, _d, _r2, w_ij, _f_ij| {
         if st.kind[j] == KIND_WATER {
-            let vol = p.mass_w / st.rho[j];
+            let vol = r.terms[j][0];
             let t = r.transport[j];
             let s_a = drag_scale(t) * soil_drag_share(t[0], n_i, p);
             let w = effective_relative_velocity(j, i, dv, r, tau);
-            drag += w * (vol * wendland_w(r2, p) * s_a);
+            drag += w * (vol * w_ij * s_a);
         }
     });
-    drag * (drag_coefficient(n_i, p) / st.rho_kin[i])
+    drag * (d_i / st.rho_kin[i])
 }
 
 /// `acc` = `acc_free` plus the implicit drag, for every particle (module doc); nothing with

@@ -18,7 +18,7 @@
 //! The shader's `is_filter_step` is `solver::is_filter_step` here: the host decides which
 //! steps filter on both backends (the shader checks again).
 
-use crate::physics::{hooke_pressure, kernel::wendland_w, mohr_coulomb_return, Params, KIND_SOIL};
+use crate::physics::{hooke_pressure, mohr_coulomb_return, Params, KIND_SOIL};
 use crate::solver::grid::Grid;
 use crate::state::State;
 use rayon::prelude::*;
@@ -62,9 +62,9 @@ fn average(i: usize, st: &State, grid: &Grid, p: &Params) -> (f32, f32, [f32; 4]
     let mut f_rk = [0.0f32; 3];
     let mut f_s = [[0.0f32; 4]; 3];
     let inv_h = 1.0 / p.h;
-    grid.for_each_neighbour(st.pos[i], &st.pos, p, |j, d, r2| {
+    grid.for_each_pair(i, &st.pos, |j, d, _r2, w_ij, _f_ij| {
         if st.kind[j] == KIND_SOIL {
-            let w = wendland_w(r2, p) * (p.mass_s / st.rho[j]);
+            let w = w_ij * (p.mass_s / st.rho[j]);
             let (px, py) = (-d.x * inv_h, -d.y * inv_h);
             a[0] += w;
             a[1] += w * px;

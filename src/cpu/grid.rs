@@ -2,10 +2,17 @@
 //! counting sort in three passes that the GPU mirrors one for one (hash/count, scan,
 //! scatter). Inside a cell particles are in ascending index order, so every gather visits
 //! neighbours in one fixed order on every backend.
+//!
+//! The CPU then lists each gathering particle's neighbours once per stage (`neighbour_list`),
+//! with the kernel's W and F of each pair, and the stage's gathers (density, momentum, drag,
+//! filter) walk that list instead of scanning the 3 x 3 cells each: one scan of about 81
+//! candidates and one square root per pair per stage instead of one per gather. The list
+//! keeps the scan's order, so every sum is the same to the bit.
 
-use crate::physics::{Params, KIND_IDLE};
-use crate::solver::grid::{Grid, CELL_REACH, NO_CELL};
+use crate::physics::{is_mobile, kernel::wendland_block, Params, KIND_IDLE};
+use crate::solver::grid::{Grid, Pair, CELL_REACH, NO_CELL};
 use glam::Vec2;
+use rayon::prelude::*;
 
 /// Cell coordinates of a position, clamped into the grid.
 #[inline]
@@ -83,9 +90,145 @@ pub fn scatter(grid: &mut Grid) {
     }
 }
 
+/// The neighbour list of every particle that gathers (water and soil phase), into the
+/// grid's `pairs` (`solver::grid::Pair`); `grid.stride` grows to the largest count.
+pub fn neighbour_list(pos: &[Vec2], kind: &[u32], p: &Params, grid: &mut Grid) {
+    let n = pos.len();
+    if grid.stride == 0 {
+        // About pi (support / dx)^2 neighbours on the lattice as placed, with room for
+        // compression.
+        let expected = std::f32::consts::PI * (p.support / p.dx).powi(2);
+        grid.stride = (1.25 * expected) as usize + 8;
+    }
+    let s2 = p.support * p.support;
+    loop {
+        let stride = grid.stride;
+        grid.pair_count.resize(n, 0);
+        grid.pairs.resize(n * stride, Pair::default());
+        let (start, sorted) = (&grid.start[..], &grid.sorted[..]);
+        let most = grid
+            .pairs
+            .par_chunks_mut(stride)
+            .zip(grid.pair_count.par_iter_mut())
+            .enumerate()
+            .map(|(i, (slots, count))| {
+                if !is_mobile(kind[i]) {
+                    *count = 0;
+                    return 0;
+                }
+                let xi = pos[i];
+                let cc = cell_coords(xi, p);
+                let (y0, y1) = neighbour_rows(cc, p);
+                // Neighbours wait in a block, whose kernel values are computed together
+                // (`wendland_block`), before they go to the list.
+                let mut block = Block::default();
+                let mut c = 0usize;
+                for yy in y0..=y1 {
+                    let (first, past) = row_cells(cc, yy, p);
+                    for &j in &sorted[start[first] as usize..start[past] as usize] {
+                        let d = xi - pos[j as usize];
+                        let r2 = d.dot(d);
+                        if r2 < s2 {
+                            block.j[block.len] = j;
+                            block.r2[block.len] = r2;
+                            block.len += 1;
+                            if block.len == BLOCK {
+                                block.flush(slots, c, p);
+                                c += BLOCK;
+                            }
+                        }
+                    }
+                }
+                let rest = block.len;
+                block.flush(slots, c, p);
+                c += rest;
+                *count = c as u32;
+                c
+            })
+            .max()
+            .unwrap_or(0);
+        if most <= stride {
+            return;
+        }
+        grid.stride = most + most / 4;
+    }
+}
+
+/// Neighbours per block of kernel evaluations.
+const BLOCK: usize = 32;
+
+/// Neighbours found by the scan whose kernel values are still to be computed.
+struct Block {
+    j: [u32; BLOCK],
+    r2: [f32; BLOCK],
+    len: usize,
+}
+
+impl Default for Block {
+    fn default() -> Block {
+        Block {
+            j: [0; BLOCK],
+            r2: [0.0; BLOCK],
+            len: 0,
+        }
+    }
+}
+
+impl Block {
+    /// The block's neighbours with their W and F into `slots[c..]` (those that fit), and
+    /// the block emptied.
+    #[inline]
+    fn flush(&mut self, slots: &mut [Pair], c: usize, p: &Params) {
+        let (mut w, mut f) = ([0.0; BLOCK], [0.0; BLOCK]);
+        wendland_block(&self.r2, &mut w, &mut f, p);
+        let room = slots.len().saturating_sub(c).min(self.len);
+        for k in 0..room {
+            slots[c + k] = Pair {
+                j: self.j[k],
+                w: w[k],
+                f: f[k],
+            };
+        }
+        self.len = 0;
+    }
+}
+
+/// Call `f(j, x_i - x_j, r^2)` for every particle j within the kernel support of `xi`
+/// (including i itself), visiting the cells around it row by row in cell order; `cells`
+/// are the grid's (`start`, `sorted`).
+#[inline]
+fn scan(
+    (start, sorted): (&[u32], &[u32]),
+    xi: Vec2,
+    pos: &[Vec2],
+    p: &Params,
+    mut f: impl FnMut(usize, Vec2, f32),
+) {
+    let cc = cell_coords(xi, p);
+    let s2 = p.support * p.support;
+    let (y0, y1) = neighbour_rows(cc, p);
+    for yy in y0..=y1 {
+        let (first, past) = row_cells(cc, yy, p);
+        for &j in &sorted[start[first] as usize..start[past] as usize] {
+            let j = j as usize;
+            let d = xi - pos[j];
+            let r2 = d.dot(d);
+            if r2 < s2 {
+                f(j, d, r2);
+            }
+        }
+    }
+}
+
 impl Grid {
-    /// All three passes.
+    /// The three passes of the cells and the neighbour list (`neighbour_list`).
     pub fn build(&mut self, pos: &[Vec2], kind: &[u32], p: &Params) {
+        self.build_cells(pos, kind, p);
+        neighbour_list(pos, kind, p, self);
+    }
+
+    /// The three passes of the cells only (no neighbour list).
+    pub fn build_cells(&mut self, pos: &[Vec2], kind: &[u32], p: &Params) {
         hash_count(pos, kind, p, self);
         let mut start = std::mem::take(&mut self.start);
         exclusive_scan(&self.count, &mut start);
@@ -112,21 +255,27 @@ impl Grid {
         xi: Vec2,
         pos: &[Vec2],
         p: &Params,
-        mut f: impl FnMut(usize, Vec2, f32),
+        f: impl FnMut(usize, Vec2, f32),
     ) {
-        let cc = cell_coords(xi, p);
-        let s2 = p.support * p.support;
-        let (y0, y1) = neighbour_rows(cc, p);
-        for yy in y0..=y1 {
-            let (first, past) = row_cells(cc, yy, p);
-            for &j in &self.sorted[self.start[first] as usize..self.start[past] as usize] {
-                let j = j as usize;
-                let d = xi - pos[j];
-                let r2 = d.dot(d);
-                if r2 < s2 {
-                    f(j, d, r2);
-                }
-            }
+        scan((&self.start, &self.sorted), xi, pos, p, f);
+    }
+
+    /// Call `f(j, x_i - x_j, r^2, W, F)` for every neighbour j of particle `i` (a water or
+    /// soil-phase particle) from the list `build` made on the positions `pos`: the same
+    /// neighbours in the same order as `for_each_neighbour`.
+    #[inline]
+    pub fn for_each_pair(
+        &self,
+        i: usize,
+        pos: &[Vec2],
+        mut f: impl FnMut(usize, Vec2, f32, f32, f32),
+    ) {
+        let xi = pos[i];
+        let list = &self.pairs[i * self.stride..][..self.pair_count[i] as usize];
+        for q in list {
+            let j = q.j as usize;
+            let d = xi - pos[j];
+            f(j, d, d.dot(d), q.w, q.f);
         }
     }
 }

@@ -29,9 +29,11 @@ pub mod timestep;
 pub use driver::cpu_advance;
 pub use solver::CpuSolver;
 
+use crate::physics::{drag_coefficient, is_porous, skeleton_porosity, Params, KIND_WATER};
 use crate::solver::Carried;
-use crate::state::reorder;
+use crate::state::{reorder, State};
 use glam::Vec2;
+use rayon::prelude::*;
 
 /// Rates and per-stage auxiliaries of every particle.
 #[derive(Debug, Clone, Default)]
@@ -56,6 +58,33 @@ pub struct Rates {
     /// With `run.drag = "implicit"`: the accelerations without the drag, which the drag
     /// pass reads (momentum pass; `acc` then holds the drag pass's sum).
     pub acc_free: Vec<Vec2>,
+    /// CPU only, this stage's `particle_terms` (written by the density and the momentum
+    /// pass before their gathers).
+    pub terms: Vec<[f32; 4]>,
+    /// CPU only, the momentum pass's stress over density squared of each particle: water
+    /// [P, tau_xx, tau_yy, tau_xy] / rho^2, soil phase [sigma_xx, sigma_yy, sigma_xy, 0] /
+    /// rho_kin^2 (`cpu::momentum`).
+    pub stress_r2: Vec<[f32; 4]>,
+}
+
+/// Per-particle terms that the gathers read for every neighbour, computed once per pass
+/// instead of once per pair (the same values, so the same sums): [V, n, D, 0] with the
+/// volume V = m / rho of a water particle and m / rho_kin of a porous one (soil phase and
+/// held soil), and of a porous particle its skeleton porosity n (`skeleton_porosity`) and
+/// drag coefficient D (`drag_coefficient`); zero for walls and idle slots.
+pub fn particle_terms(st: &State, p: &Params, out: &mut Vec<[f32; 4]>) {
+    out.resize(st.len(), [0.0; 4]);
+    out.par_iter_mut().enumerate().for_each(|(i, t)| {
+        let k = st.kind[i];
+        *t = if k == KIND_WATER {
+            [p.mass_w / st.rho[i], 0.0, 0.0, 0.0]
+        } else if is_porous(k) {
+            let n = skeleton_porosity(st.rho_kin[i], p);
+            [p.mass_s / st.rho_kin[i], n, drag_coefficient(n, p), 0.0]
+        } else {
+            [0.0; 4]
+        };
+    });
 }
 
 impl Rates {
@@ -70,6 +99,8 @@ impl Rates {
             seep: vec![0.0; n],
             drag_rate: vec![0.0; n],
             acc_free: vec![Vec2::ZERO; n],
+            terms: vec![[0.0; 4]; n],
+            stress_r2: vec![[0.0; 4]; n],
         }
     }
 }

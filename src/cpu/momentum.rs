@@ -36,12 +36,10 @@
 //! support, shows each side its own pressure: a dynamic-boundary particle holds one
 //! pressure for both sides and drove a spurious 3 cm/s circulation upstream of the pile.
 
-use super::Rates;
+use super::{particle_terms, Rates};
 use crate::physics::{
-    buoyancy_share, drag_coefficient, is_boundary, is_porous, is_soil_phase, is_soil_wall,
-    kernel::{wendland_grad_factor, wendland_w},
-    load_acceleration, skeleton_porosity, soil_drag_share, soil_wall_shear_sign, Params,
-    DRAG_IMPLICIT, KIND_WATER,
+    buoyancy_share, is_boundary, is_porous, is_soil_phase, is_soil_wall, load_acceleration,
+    soil_drag_share, soil_wall_shear_sign, Params, DRAG_IMPLICIT, KIND_WATER,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::drag_scale;
@@ -79,33 +77,52 @@ pub fn viscous_stress(l: [f32; 4], mu: f32) -> [f32; 3] {
     ]
 }
 
+// CPU only: per-particle values the shader computes per pair (the same values).
+/// Each particle's stress over its density squared (`Rates::stress_r2`): water
+/// [P, tau_xx, tau_yy, tau_xy] / rho^2 (eqs. 14, 15), soil phase [sigma_xx, sigma_yy,
+/// sigma_xy, 0] / rho_kin^2 with sigma = -P I + S (eq. 18).
+fn stress_over_rho2(st: &State, r: &Rates, p: &Params, out: &mut Vec<[f32; 4]>) {
+    out.resize(st.len(), [0.0; 4]);
+    out.par_iter_mut().enumerate().for_each(|(i, o)| {
+        let k = st.kind[i];
+        let pr = st.pressure[i];
+        *o = if k == KIND_WATER {
+            let ir2 = 1.0 / (st.rho[i] * st.rho[i]);
+            let tau = viscous_stress(r.grad_v[i], p.mu_w);
+            [pr * ir2, tau[0] * ir2, tau[1] * ir2, tau[2] * ir2]
+        } else if is_soil_phase(k) {
+            let ir2 = 1.0 / (st.rho_kin[i] * st.rho_kin[i]);
+            let s = st.stress[i];
+            [(s[0] - pr) * ir2, (s[1] - pr) * ir2, s[2] * ir2, 0.0]
+        } else {
+            [0.0; 4]
+        };
+    });
+}
+
 /// Acceleration of water particle i (gravity not included; with the drag when it is
 /// explicit) and its total drag rate Lambda_a (`physics::drag`).
 fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rates) -> (Vec2, f32) {
-    let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho[i];
     let p_i = st.pressure[i];
     let ir2 = 1.0 / (rho_i * rho_i);
-    let tau_i = viscous_stress(r.grad_v[i], p.mu_w);
+    let s_i = r.stress_r2[i];
     let mut a = Vec2::ZERO;
     let mut drag = Vec2::ZERO;
     let mut rate = 0.0;
-    grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
+    grid.for_each_pair(i, &st.pos, |j, d, r2, w_ij, f_ij| {
         let kj = st.kind[j];
         if kj == KIND_WATER || is_boundary(kj) {
-            let g = d * wendland_grad_factor(r2, p);
-            let (rho_j, p_j, tau_j) = if kj == KIND_WATER {
-                (
-                    st.rho[j],
-                    st.pressure[j],
-                    viscous_stress(r.grad_v[j], p.mu_w),
-                )
+            let g = d * f_ij;
+            // [P, tau] / rho^2 of j.
+            let (rho_j, s_j) = if kj == KIND_WATER {
+                (st.rho[j], r.stress_r2[j])
             } else {
-                // Mirror: d.y = y_i - y_wall.
-                (rho_i, (p_i + rho_i * p.gravity * d.y).max(0.0), [0.0; 3])
+                // Mirror: d.y = y_i - y_wall, no viscous stress.
+                let p_j = (p_i + rho_i * p.gravity * d.y).max(0.0);
+                (rho_i, [p_j * ir2, 0.0, 0.0, 0.0])
             };
-            let jr2 = 1.0 / (rho_j * rho_j);
             let pij = artificial_viscosity(
                 (vi - st.vel[j]).dot(d),
                 r2,
@@ -115,16 +132,15 @@ fn water_acc(i: usize, st: &State, dv: &[Vec2], grid: &Grid, p: &Params, r: &Rat
                 p.beta_w,
                 p.h,
             );
-            let iso = p_i * ir2 + p_j * jr2 + pij;
-            let txx = tau_i[0] * ir2 + tau_j[0] * jr2;
-            let tyy = tau_i[1] * ir2 + tau_j[1] * jr2;
-            let txy = tau_i[2] * ir2 + tau_j[2] * jr2;
+            let iso = s_i[0] + s_j[0] + pij;
+            let txx = s_i[1] + s_j[1];
+            let tyy = s_i[2] + s_j[2];
+            let txy = s_i[3] + s_j[3];
             a += p.mass_w * (Vec2::new(txx * g.x + txy * g.y, txy * g.x + tyy * g.y) - iso * g);
         } else if is_porous(kj) {
             // eq. 25 with soil particle j's own n/k (its porosity follows its skeleton).
-            let d_j = drag_coefficient(skeleton_porosity(st.rho_kin[j], p), p);
-            let vol = p.mass_s / st.rho_kin[j];
-            let c = vol * wendland_w(r2, p) * d_j;
+            let [vol, _, d_j, _] = r.terms[j];
+            let c = vol * w_ij * d_j;
             drag += (dv[i] - dv[j]) * c;
             rate += c;
         }
@@ -149,41 +165,40 @@ fn soil_acc(
     p: &Params,
     r: &Rates,
 ) -> (Vec2, f32, f32) {
-    let xi = st.pos[i];
     let vi = st.vel[i];
     let rho_i = st.rho_kin[i];
     let p_i = st.pressure[i];
     let s_i = st.stress[i];
     let ir2 = 1.0 / (rho_i * rho_i);
-    // Effective stress of i, sigma = -P I + S (eq. 18), as (xx, yy, xy).
+    // Effective stress of i, sigma = -P I + S (eq. 18), as (xx, yy, xy), and over rho^2.
     let sig_i = [s_i[0] - p_i, s_i[1] - p_i, s_i[2]];
+    let sr_i = r.stress_r2[i];
     let pbar = r.pore_p[i];
-    let n_i = skeleton_porosity(st.rho_kin[i], p);
-    let d_i = drag_coefficient(n_i, p);
+    let [_, n_i, d_i, _] = r.terms[i];
     let wall_limit = -p.p_apex;
     let mut a = Vec2::ZERO;
     let mut pore = Vec2::ZERO;
     let mut drag = Vec2::ZERO;
     let mut rate = 0.0;
-    grid.for_each_neighbour(xi, &st.pos, p, |j, d, r2| {
+    grid.for_each_pair(i, &st.pos, |j, d, r2, w_ij, f_ij| {
         let kj = st.kind[j];
-        let g = d * wendland_grad_factor(r2, p);
+        let g = d * f_ij;
         if is_soil_phase(kj) || is_soil_wall(kj) {
-            let (rho_j, sig_j) = if is_soil_phase(kj) {
-                let (s, pj) = (st.stress[j], st.pressure[j]);
-                (st.rho_kin[j], [s[0] - pj, s[1] - pj, s[2]])
+            // sigma / rho^2 of j.
+            let (rho_j, sr_j) = if is_soil_phase(kj) {
+                (st.rho_kin[j], r.stress_r2[j])
             } else {
                 // Mirror with the weight of the soil between, compression only.
                 (
                     rho_i,
                     [
-                        sig_i[0].min(wall_limit),
-                        (sig_i[1] - p.soil_weight * d.y).min(wall_limit),
-                        sig_i[2] * soil_wall_shear_sign(kj, p),
+                        sig_i[0].min(wall_limit) * ir2,
+                        (sig_i[1] - p.soil_weight * d.y).min(wall_limit) * ir2,
+                        sig_i[2] * soil_wall_shear_sign(kj, p) * ir2,
+                        0.0,
                     ],
                 )
             };
-            let jr2 = 1.0 / (rho_j * rho_j);
             // Walls at rest for the viscosity in both wall modes: it damps sliding along a
             // free-slip wall but holds nothing at rest.
             let pij = artificial_viscosity(
@@ -195,19 +210,19 @@ fn soil_acc(
                 p.beta_s,
                 p.h,
             );
-            let sxx = sig_i[0] * ir2 + sig_j[0] * jr2 - pij;
-            let syy = sig_i[1] * ir2 + sig_j[1] * jr2 - pij;
-            let sxy = sig_i[2] * ir2 + sig_j[2] * jr2;
+            let sxx = sr_i[0] + sr_j[0] - pij;
+            let syy = sr_i[1] + sr_j[1] - pij;
+            let sxy = sr_i[2] + sr_j[2];
             a += p.mass_s * Vec2::new(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
         }
         if kj == KIND_WATER {
-            let vol = p.mass_w / st.rho[j];
+            let vol = r.terms[j][0];
             pore += g * (vol * (st.pressure[j] - pbar));
             // Equal and opposite to the water's drag on its water mass n_a m (a's drag
             // scaled by `drag_scale`; `soil_drag_share`).
             let t = r.transport[j];
             let s_a = drag_scale(t) * soil_drag_share(t[0], n_i, p);
-            let c = vol * wendland_w(r2, p) * s_a;
+            let c = vol * w_ij * s_a;
             drag += (dv[j] - dv[i]) * c;
             rate += c;
         } else if is_boundary(kj) {
@@ -233,6 +248,12 @@ fn soil_acc(
 /// velocities `drag_vel` (module doc).
 pub fn momentum(st: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, r: &mut Rates) {
     let gvec = Vec2::new(0.0, -p.gravity);
+    let mut terms = std::mem::take(&mut r.terms);
+    particle_terms(st, p, &mut terms);
+    r.terms = terms;
+    let mut sr2 = std::mem::take(&mut r.stress_r2);
+    stress_over_rho2(st, r, p, &mut sr2);
+    r.stress_r2 = sr2;
     // The explicit drag adds in here; the implicit drag pass reads the accelerations
     // without it from `acc_free` (`cpu::drag`).
     let explicit = p.drag != DRAG_IMPLICIT;

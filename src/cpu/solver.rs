@@ -136,7 +136,7 @@ impl CpuSolver {
         }
         if self.steps.is_multiple_of(REORDER_EVERY) {
             // Particles in cell order: neighbours sit close in memory. Deterministic.
-            self.grid.build(&self.state.pos, &self.state.kind, &p);
+            self.grid.build_cells(&self.state.pos, &self.state.kind, &p);
             let order = self.grid.cell_order();
             self.state.permute(&order);
             if self.rates_ready {

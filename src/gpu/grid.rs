@@ -285,6 +285,7 @@ impl GpuGrid {
             count: rb.read(device, queue, &self.count, cells),
             start: rb.read(device, queue, &self.start, cells + 1),
             sorted: rb.read(device, queue, &self.sorted, n),
+            ..Default::default()
         }
     }
 }

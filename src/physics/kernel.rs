@@ -26,3 +26,26 @@ pub fn wendland_grad_factor(r2: f32, p: &Params) -> f32 {
     let t = 1.0 - 0.5 * q;
     -5.0 * p.alpha_d * t * t * t / (p.h * p.h)
 }
+
+/// Both W and F of `r2` for a block of `N` squared distances at once, the same values to the
+/// bit as `wendland_w` and `wendland_grad_factor`: written without branches (a select at
+/// the support's edge), so that the compiler runs the square roots and divisions of the
+/// block in SIMD lanes (the CPU's neighbour list, `cpu::grid`).
+#[inline]
+pub fn wendland_block<const N: usize>(
+    r2: &[f32; N],
+    w: &mut [f32; N],
+    f: &mut [f32; N],
+    p: &Params,
+) {
+    for k in 0..N {
+        let q = r2[k].sqrt() / p.h;
+        let t = 1.0 - 0.5 * q;
+        let t2 = t * t;
+        let wk = p.alpha_d * t2 * t2 * (2.0 * q + 1.0);
+        let fk = -5.0 * p.alpha_d * t * t * t / (p.h * p.h);
+        let inside = q < 2.0;
+        w[k] = if inside { wk } else { 0.0 };
+        f[k] = if inside { fk } else { 0.0 };
+    }
+}

@@ -1,5 +1,7 @@
 //! The neighbour grid's layout, shared by both grids (`cpu::grid` and `gpu::grid`): the
-//! cell size as a fraction of the kernel support, and the arrays of the counting sort.
+//! cell size as a fraction of the kernel support, and the arrays of the counting sort; and
+//! the CPU's per-stage neighbour list (`cpu::grid::Grid::build`), which the GPU path does not
+//! keep (its gathers scan the cells).
 
 /// Cells per kernel support: a gather visits (2 CELL_REACH + 1)^2 cells. Measured on
 /// kodaka2001 (2 threads): reach 1 (3 x 3 support-sized cells) 9.3e5 particle-steps/s, reach
@@ -21,4 +23,22 @@ pub struct Grid {
     /// Particle indices in cell order; only the first `start[cells]` entries (the particles
     /// in a cell) are meaningful.
     pub sorted: Vec<u32>,
+    /// CPU only: slots per particle in `pairs` (grown when a particle has more neighbours).
+    pub stride: usize,
+    /// CPU only: neighbours of each particle in `pairs` (0 for particles that gather
+    /// nothing: walls, held soil, idle slots).
+    pub pair_count: Vec<u32>,
+    /// CPU only: the neighbours of particle i in `pairs[i * stride..][..pair_count[i]]`, in
+    /// the order of the cell scan, so a gather over the list sums in the same order.
+    pub pairs: Vec<Pair>,
+}
+
+/// One neighbour j of a particle within the kernel support, with the kernel's W and its
+/// gradient factor F at their distance (`physics::kernel`), computed once per stage for
+/// every gather of the stage. One record per pair: measured faster than three arrays.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Pair {
+    pub j: u32,
+    pub w: f32,
+    pub f: f32,
 }
