@@ -850,6 +850,25 @@ fn bench_json_has_the_documented_fields_and_passes() {
         assert!(ms > 0.0 && share > 0.0, "pass {p}");
         assert!(p["calls_per_step"].as_u64().unwrap() >= 1, "pass {p}");
     }
+    // The cost model: the same passes, bytes per particle-step that add up, a projection.
+    assert!(stdout.contains("cost model (GPU bindings)"), "{stdout}");
+    let cost = &r["cost"];
+    let rows = cost["passes"].as_array().expect("results[0].cost.passes");
+    let cost_names: Vec<&str> = rows.iter().map(|p| p["pass"].as_str().unwrap()).collect();
+    assert_eq!(cost_names, names);
+    let sum: f64 = rows
+        .iter()
+        .map(|p| p["streamed_bytes"].as_f64().unwrap())
+        .sum();
+    assert!((sum - cost["streamed_bytes"].as_f64().unwrap()).abs() < 1e-6 * sum);
+    assert!(cost["cached_bytes"].as_f64().unwrap() < sum);
+    assert!(
+        cost["dispatches_per_step"].as_u64().unwrap() >= 17,
+        "{cost}"
+    );
+    assert!(cost["census"]["candidates"].as_f64().unwrap() > 0.0);
+    let proj = cost["projected"].as_array().unwrap();
+    assert!(proj[0].as_f64().unwrap() > 0.0 && proj[1].as_f64() > proj[0].as_f64());
 }
 
 /// With the implicit drag `bench --passes` times the drag pass after momentum, twice per

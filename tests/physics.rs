@@ -303,6 +303,51 @@ fn neighbour_search_equals_brute_force() {
             assert_eq!(f.to_bits(), wendland_grad_factor(r2, &p).to_bits());
         }
     }
+    // The census of the cost model: brute-force neighbour counts by class, and the
+    // candidates of the 3 x 3 cells of every water and soil particle.
+    let c = grid.census(&st.pos, &st.kind, &p);
+    let (mut nb, mut cand, mut rows) = ([[0usize; 4]; 2], 0usize, 0usize);
+    let (mut water, mut soil) = (0usize, 0usize);
+    for i in 0..st.len() {
+        if st.kind[i] == KIND_WALL {
+            continue;
+        }
+        let g = usize::from(st.kind[i] == KIND_SOIL);
+        if g == 0 {
+            water += 1
+        } else {
+            soil += 1
+        }
+        for j in 0..st.len() {
+            if (st.pos[i] - st.pos[j]).length_squared() < s2 {
+                nb[g][match st.kind[j] {
+                    KIND_WATER => 0,
+                    KIND_SOIL => 1,
+                    _ => 2,
+                }] += 1;
+            }
+        }
+        let (cx, cy) = seepsph::cpu::grid::cell_coords(st.pos[i], &p);
+        for j in 0..st.len() {
+            let (jx, jy) = seepsph::cpu::grid::cell_coords(st.pos[j], &p);
+            cand += usize::from((jx - cx).abs() <= 1 && (jy - cy).abs() <= 1);
+        }
+        rows += (cy + 1).min(p.grid_ny as i32 - 1) as usize + 1 - (cy - 1).max(0) as usize;
+    }
+    assert_eq!((c.water, c.soil, c.in_cells), (water, soil, st.len()));
+    for g in 0..2 {
+        let n = [water, soil][g] as f64;
+        for k in 0..4 {
+            let want = [nb[g][0], nb[g][1], nb[g][2], 0][k] as f64 / n;
+            assert!((c.neighbours[g][k] - want).abs() < 1e-9, "class {g} {k}");
+        }
+    }
+    assert!((c.candidates - cand as f64 / (water + soil) as f64).abs() < 1e-9);
+    assert!((c.rows - rows as f64 / (water + soil) as f64).abs() < 1e-9);
+    let own: usize = (0..st.len())
+        .map(|i| grid.count[grid.cell_of[i] as usize] as usize)
+        .sum();
+    assert!((c.own_cell - own as f64 / st.len() as f64).abs() < 1e-9);
 }
 
 /// A uniform block of water over a uniform block of soil (both on one lattice), no walls.

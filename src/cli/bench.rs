@@ -50,6 +50,15 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 return ExitCode::from(2);
             }
         };
+        // The cost model from the neighbour counts of the state the bench starts from.
+        let cost = passes.then(|| {
+            let setup = sim::setup(&c);
+            let mut grid = seepsph::solver::grid::Grid::default();
+            let st = &setup.state;
+            grid.build(&st.pos, &st.kind, &setup.params);
+            let census = grid.census(&st.pos, &st.kind, &setup.params);
+            seepsph::bench::cost::model(&census, &setup.params)
+        });
         for &b in &backends {
             let setup = sim::setup(&c);
             let n = setup.state.len();
@@ -71,6 +80,7 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                             seepsph::bench::PASS_REPS,
                             step_s,
                         )?;
+                        r.cost = cost.clone();
                     }
                     Ok(r)
                 });
@@ -94,6 +104,13 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
     print!("{}", seepsph::bench::growth_lines(&growth));
     if passes {
         print!("\n{}", seepsph::bench::pass_table(&results));
+        let mut shown = Vec::new();
+        for r in &results {
+            if let (Some(c), false) = (&r.cost, shown.contains(&r.dx.to_bits())) {
+                shown.push(r.dx.to_bits());
+                print!("\n{}", seepsph::bench::cost::cost_table(r.dx, c));
+            }
+        }
     }
     if let Some(path) = json {
         let v = serde_json::json!({ "case": base.name, "results": results, "growth": growth });

@@ -9,8 +9,11 @@
 //! candidates and one square root per pair per stage instead of one per gather. The list
 //! keeps the scan's order, so every sum is the same to the bit.
 
-use crate::physics::{is_mobile, kernel::wendland_block, Params, KIND_IDLE};
-use crate::solver::grid::{Grid, Pair, CELL_REACH, NO_CELL};
+use crate::physics::{
+    is_boundary, is_mobile, is_soil_phase, kernel::wendland_block, Params, KIND_GRID, KIND_IDLE,
+    KIND_WATER,
+};
+use crate::solver::grid::{Census, Grid, Pair, CELL_REACH, NO_CELL};
 use glam::Vec2;
 use rayon::prelude::*;
 
@@ -245,6 +248,57 @@ impl Grid {
             (0..self.cell_of.len() as u32).filter(|&i| self.cell_of[i as usize] == NO_CELL),
         );
         order
+    }
+
+    /// The neighbour counts of the state this grid and its list were built on
+    /// (`solver::grid::Census`), for the cost model.
+    pub fn census(&self, pos: &[Vec2], kind: &[u32], p: &Params) -> Census {
+        let class = |k: u32| match k {
+            KIND_WATER => 0,
+            KIND_GRID => 3,
+            k if is_soil_phase(k) => 1,
+            k if is_boundary(k) => 2,
+            _ => 3,
+        };
+        let mut c = Census {
+            particles: pos.len(),
+            cells: self.count.len(),
+            ..Default::default()
+        };
+        let (mut own, mut rows, mut cand) = (0u64, 0u64, 0u64);
+        let mut nb = [[0u64; 4]; 2];
+        for i in 0..pos.len() {
+            if self.cell_of[i] == NO_CELL {
+                continue;
+            }
+            c.in_cells += 1;
+            own += self.count[self.cell_of[i] as usize] as u64;
+            if !is_mobile(kind[i]) {
+                continue;
+            }
+            let g = usize::from(kind[i] != KIND_WATER);
+            if g == 0 {
+                c.water += 1
+            } else {
+                c.soil += 1
+            }
+            let cc = cell_coords(pos[i], p);
+            let (y0, y1) = neighbour_rows(cc, p);
+            for yy in y0..=y1 {
+                let (first, past) = row_cells(cc, yy, p);
+                rows += 1;
+                cand += (self.start[past] - self.start[first]) as u64;
+            }
+            self.for_each_pair(i, pos, |j, _, _, _, _| nb[g][class(kind[j])] += 1);
+        }
+        let per = |x: u64, n: usize| if n > 0 { x as f64 / n as f64 } else { 0.0 };
+        let gathering = c.water + c.soil;
+        c.own_cell = per(own, c.in_cells);
+        (c.rows, c.candidates) = (per(rows, gathering), per(cand, gathering));
+        for (g, n) in [c.water, c.soil].into_iter().enumerate() {
+            c.neighbours[g] = nb[g].map(|x| per(x, n));
+        }
+        c
     }
 
     /// Call `f(j, x_i - x_j, r^2)` for every particle j within the kernel support of `xi`

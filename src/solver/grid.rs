@@ -42,3 +42,26 @@ pub struct Pair {
     pub w: f32,
     pub f: f32,
 }
+
+/// Neighbour counts of a state, the input of the cost model (`bench::cost`): what the
+/// gathers see on average per gathering particle, split as the shaders branch.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Census {
+    /// Particles (idle slots included), those in a cell, and the gathering ones: water, soil
+    /// phase.
+    pub particles: usize,
+    pub in_cells: usize,
+    pub water: usize,
+    pub soil: usize,
+    /// Cells of the grid.
+    pub cells: usize,
+    /// Mean particles in a particle's own cell (over the particles in a cell).
+    pub own_cell: f64,
+    /// Mean cell rows and candidates (particles in the scanned cells, itself included) per
+    /// gathering particle.
+    pub rows: f64,
+    pub candidates: f64,
+    /// Mean neighbours within the support (itself included) of a [water, soil-phase]
+    /// particle by the neighbour's class: [water, soil phase, wall or pile, held soil].
+    pub neighbours: [[f64; 4]; 2],
+}

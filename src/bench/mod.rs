@@ -8,6 +8,8 @@ use crate::solver::{force_evaluations, passes, Solver};
 use serde::Serialize;
 use std::time::Instant;
 
+pub mod cost;
+
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResult {
     pub backend: String,
@@ -25,6 +27,9 @@ pub struct BenchResult {
     /// Each pass timed alone (`--passes`), empty otherwise.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub passes: Vec<PassTime>,
+    /// The GPU cost model of the case at this dx (`--passes`), the same for every backend.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost: Option<cost::Cost>,
 }
 
 /// One pass of a step timed alone on the state the timed steps left.
@@ -114,6 +119,7 @@ pub fn measure(
         }
         .into(),
         passes: Vec::new(),
+        cost: None,
     })
 }
 
@@ -283,6 +289,7 @@ mod tests {
             force_evaluations_per_step: 1,
             drag: String::new(),
             passes: Vec::new(),
+            cost: None,
         }
     }
 

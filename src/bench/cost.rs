@@ -1,0 +1,260 @@
+//! The GPU path's cost model (`bench --passes`, docs/performance.md "Cost model"): bytes
+//! read and written per particle-step by each pass, from the shaders' bindings (what each
+//! entry point loads per particle, per cell row, per candidate and per neighbour of each
+//! kind, as naga lowers the loads: a whole vec4 for `v[j].xy`) and the neighbour counts of
+//! the bench's state (`solver::grid::Census`); the dispatches and clears per step from the
+//! step schedule (`gpu::solver`); and the rate those bytes allow on a GPU of a given
+//! memory bandwidth.
+//!
+//! Two bounds: `streamed` counts every load as memory traffic (no reuse between
+//! invocations: each candidate and neighbour read goes to memory), `cached` only each
+//! particle's own reads and writes (every neighbour read hits the cache). Cell-ordered
+//! particles on a hardware GPU sit between the two, near `cached` while neighbours stay
+//! close in memory.
+
+use crate::physics::Params;
+use crate::solver::flow;
+use crate::solver::grid::Census;
+use crate::solver::{leapfrog, passes};
+use serde::Serialize;
+
+/// One pass of a step in the model.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassCost {
+    /// `solver::PASSES` name.
+    pub pass: String,
+    pub calls_per_step: u32,
+    /// GPU dispatches and buffer clears per step.
+    pub dispatches_per_step: u32,
+    pub clears_per_step: u32,
+    /// Bytes per particle-step (over all particles, idle slots included), both bounds.
+    pub streamed_bytes: f64,
+    pub cached_bytes: f64,
+}
+
+/// The model of a case at one resolution.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cost {
+    pub census: Census,
+    pub passes: Vec<PassCost>,
+    /// Totals per step (the inflow's dispatches included when it is active).
+    pub dispatches_per_step: u32,
+    pub clears_per_step: u32,
+    pub streamed_bytes: f64,
+    pub cached_bytes: f64,
+    /// Projected particle-steps/s at `PROJECT_PARTICLES` on a GPU of `PROJECT_BANDWIDTH`,
+    /// with `PROJECT_DISPATCH_S` per dispatch or clear: [streamed, cached].
+    pub projected: [f64; 2],
+}
+
+/// The projection's GPU: 3 TB/s of memory bandwidth (an H100's copy rate), 10^6 particles,
+/// 4 us per dispatch or clear (a barrier between dependent dispatches in one command buffer).
+pub const PROJECT_BANDWIDTH: f64 = 3.0e12;
+pub const PROJECT_PARTICLES: f64 = 1.0e6;
+pub const PROJECT_DISPATCH_S: f64 = 4.0e-6;
+
+/// Bytes per neighbour of a [water, soil-phase] particle by the neighbour's class [water,
+/// soil phase, wall or pile, held soil], `kind[j]` included (shaders/*.wgsl).
+const DENSITY_NB: [[f64; 4]; 2] = [[28.0, 24.0, 28.0, 24.0], [12.0, 28.0, 28.0, 28.0]];
+const MOMENTUM_NB: [[f64; 4]; 2] = [[44.0, 28.0, 20.0, 28.0], [44.0, 44.0, 20.0, 20.0]];
+const DRAG_NB: [[f64; 4]; 2] = [[4.0, 36.0, 4.0, 36.0], [52.0, 4.0, 4.0, 4.0]];
+/// Per cell row (two `start` reads) and per candidate (`sorted[t]`, `pos[j]`).
+const ROW_B: f64 = 8.0;
+const CANDIDATE_B: f64 = 12.0;
+
+/// Levels of the grid's multi-level scan of cells + 1 entries (256 per workgroup).
+fn scan_levels(cells: usize) -> u32 {
+    let mut n = cells + 1;
+    let mut levels = 1;
+    while n.div_ceil(256) > 1 {
+        n = n.div_ceil(256);
+        levels += 1;
+    }
+    levels
+}
+
+/// The cost model of the case `p` with the neighbour counts `c`.
+pub fn model(c: &Census, p: &Params) -> Cost {
+    let n = c.particles.max(1) as f64;
+    let (nw, ns) = (c.water as f64, c.soil as f64);
+    let (nm, nc) = (nw + ns, c.in_cells as f64);
+    let other = n - nm;
+    // The neighbour loop of a gather: rows and candidates, then the branch bytes.
+    let scan = nm * (c.rows * ROW_B + c.candidates * CANDIDATE_B);
+    let nb = |t: &[[f64; 4]; 2]| -> f64 {
+        (0..2)
+            .map(|g| {
+                let count = if g == 0 { nw } else { ns };
+                count * (0..4).map(|k| c.neighbours[g][k] * t[g][k]).sum::<f64>()
+            })
+            .sum()
+    };
+    let lf = leapfrog(p);
+    let levels = scan_levels(c.cells);
+    let cells = c.cells as f64;
+    // [own reads + writes, neighbour reads] of one call, all particles; dispatches, clears.
+    let call = |pass: &str| -> ([f64; 2], u32, u32) {
+        match pass {
+            // hash_count, scan_blocks (+ scan_add per level above the first), scatter_atomic,
+            // scatter_rank (which reads its own cell); the count and fill clears.
+            "grid" => {
+                let own = n * 8.0
+                    + nc * (8.0 + 8.0)
+                    + n * 4.0
+                    + nc * (4.0 + 8.0 + 4.0)
+                    + nc * (16.0 + 4.0 * c.own_cell + 4.0)
+                    + cells * (8.0 + 8.0 + if levels > 1 { 8.0 } else { 0.0 });
+                ([own, 0.0], 2 + 2 * levels, 2)
+            }
+            // 36 B own, 40 B written per mobile particle; kind and the writes otherwise.
+            "density_strain_rate" => ([nm * 76.0 + other * 44.0, scan + nb(&DENSITY_NB)], 1, 0),
+            "stress_rate" => ([ns * 36.0 + (n - ns) * 4.0 + n * 16.0, 0.0], 1, 0),
+            // The leapfrog's evaluation binds the half kick's velocities apart (+16 B).
+            "momentum" => {
+                let extra = if lf { 16.0 } else { 0.0 };
+                let own = nw * (68.0 + extra) + ns * (56.0 + extra) + other * 4.0 + n * 16.0;
+                ([own, scan + nb(&MOMENTUM_NB)], 1, 0)
+            }
+            // Every particle reads 16 B, writes 8; one with a drag rate its own fields.
+            "drag" => (
+                [n * 24.0 + nw * 44.0 + ns * 28.0, scan + nb(&DRAG_NB)],
+                1,
+                0,
+            ),
+            // clear, max_speed_accel (28 B per mobile particle), time_step.
+            "time_step" => ([nm * 28.0, 0.0], 3, 0),
+            "integrate" => ([nm * 152.0 + other * 108.0, 0.0], 1, 0),
+            _ => ([0.0; 2], 0, 0),
+        }
+    };
+    let mut out = Vec::new();
+    for (pass, calls) in passes(p) {
+        let ([own, gather], d, k) = call(pass);
+        let f = calls as f64 / n;
+        out.push(PassCost {
+            pass: pass.into(),
+            calls_per_step: calls,
+            dispatches_per_step: calls * d,
+            clears_per_step: calls * k,
+            streamed_bytes: f * (own + gather),
+            cached_bytes: f * own,
+        });
+    }
+    // outflow_level and spawn_decide (spawn_write only with inflow columns).
+    let inflow = if flow::active(p) {
+        2 + u32::from(p.inflow_cols > 0)
+    } else {
+        0
+    };
+    let dispatches = out.iter().map(|q| q.dispatches_per_step).sum::<u32>() + inflow;
+    let clears = out.iter().map(|q| q.clears_per_step).sum::<u32>();
+    let streamed: f64 = out.iter().map(|q| q.streamed_bytes).sum();
+    let cached: f64 = out.iter().map(|q| q.cached_bytes).sum();
+    let rate = |b: f64| {
+        let t = b * PROJECT_PARTICLES / PROJECT_BANDWIDTH
+            + (dispatches + clears) as f64 * PROJECT_DISPATCH_S;
+        PROJECT_PARTICLES / t
+    };
+    Cost {
+        census: *c,
+        passes: out,
+        dispatches_per_step: dispatches,
+        clears_per_step: clears,
+        streamed_bytes: streamed,
+        cached_bytes: cached,
+        projected: [rate(streamed), rate(cached)],
+    }
+}
+
+/// The table `bench --passes` prints for the model of one resolution.
+pub fn cost_table(dx: f64, c: &Cost) -> String {
+    let s = &c.census;
+    let mut out = format!(
+        "cost model (GPU bindings), dx {dx}: {} particles, {:.1} candidates and {:.1} + {:.1} \
+         neighbours per water and soil particle\n{:<20} {:>10} {:>10} {:>7} {:>14} {:>14}\n",
+        s.particles,
+        s.candidates,
+        s.neighbours[0].iter().sum::<f64>(),
+        s.neighbours[1].iter().sum::<f64>(),
+        "pass",
+        "calls/step",
+        "dispatches",
+        "clears",
+        "B/p-step strm",
+        "B/p-step cache"
+    );
+    for q in &c.passes {
+        out += &format!(
+            "{:<20} {:>10} {:>10} {:>7} {:>14.0} {:>14.0}\n",
+            q.pass,
+            q.calls_per_step,
+            q.dispatches_per_step,
+            q.clears_per_step,
+            q.streamed_bytes,
+            q.cached_bytes
+        );
+    }
+    out += &format!(
+        "{:<20} {:>10} {:>10} {:>7} {:>14.0} {:>14.0}\n",
+        "step", "", c.dispatches_per_step, c.clears_per_step, c.streamed_bytes, c.cached_bytes
+    );
+    out += &format!(
+        "projected at {:.0e} particles, {:.0} TB/s, {:.0} us per dispatch: {:.3e} (streamed) \
+         to {:.3e} (cached) particle-steps/s\n",
+        PROJECT_PARTICLES,
+        PROJECT_BANDWIDTH / 1e12,
+        PROJECT_DISPATCH_S * 1e6,
+        c.projected[0],
+        c.projected[1]
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scan_levels_follow_the_workgroup_of_256() {
+        assert_eq!(scan_levels(255), 1);
+        assert_eq!(scan_levels(256), 2);
+        assert_eq!(scan_levels(65_535), 2);
+        assert_eq!(scan_levels(65_536), 3);
+    }
+
+    #[test]
+    fn gather_bytes_follow_the_neighbour_counts() {
+        // 100 water particles alone, 10 water neighbours each, 3 rows, 30 candidates.
+        let mut c = Census {
+            particles: 100,
+            in_cells: 100,
+            water: 100,
+            cells: 1000,
+            own_cell: 3.0,
+            rows: 3.0,
+            candidates: 30.0,
+            ..Default::default()
+        };
+        c.neighbours[0][0] = 10.0;
+        let p: Params = bytemuck::Zeroable::zeroed(); // predictor-corrector, explicit drag
+        let m = model(&c, &p);
+        let density = m
+            .passes
+            .iter()
+            .find(|q| q.pass == "density_strain_rate")
+            .unwrap();
+        let calls = density.calls_per_step as f64;
+        assert_eq!(density.cached_bytes, calls * 76.0);
+        assert_eq!(
+            density.streamed_bytes,
+            calls * (76.0 + 24.0 + 360.0 + 280.0)
+        );
+        // Twice the neighbours: 28 B more per added water neighbour and call.
+        c.neighbours[0][0] = 20.0;
+        let d2 = model(&c, &p).passes[1].streamed_bytes;
+        assert_eq!(d2 - density.streamed_bytes, calls * 280.0);
+        let total: f64 = m.passes.iter().map(|q| q.streamed_bytes).sum();
+        assert_eq!(m.streamed_bytes, total);
+        assert!(m.projected[1] > m.projected[0] && m.projected[0] > 0.0);
+    }
+}
