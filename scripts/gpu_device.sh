@@ -51,8 +51,11 @@ run)
   out=${OUT:-target/gpu-device}
   mkdir -p "$out"
   [ -f "$dev/bundle.tar.xz" ] || { echo "gpu_device.sh: no $dev/bundle.tar.xz: run 'prepare' first" >&2; exit 2; }
-  for f in "$dev"/deb/*.deb; do [ -f "$f" ] && dpkg -x "$f" /; done
-  ldconfig 2>/dev/null || true
+  # The loaders, where the machine has none (the device tool's advice for its GPU machines).
+  if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1 '; then
+    for f in "$dev"/deb/*.deb; do [ -f "$f" ] && dpkg -x "$f" /; done
+    ldconfig 2>/dev/null || true
+  fi
   tmp=$(mktemp -d)
   tar -C "$tmp" -xJf "$dev/bundle.tar.xz"
   built_in=$(cat "$tmp/built_in")
@@ -65,10 +68,10 @@ run)
   if [ -z "${VK_DRIVER_FILES:-}" ] && [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ]; then
     export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
   fi
-  (nvidia-smi -L || true) 2>&1 | tee "$out/adapters.txt"
-  target/release/seepsph adapters 2>&1 | tee -a "$out/adapters.txt"
-  grep -qi llvmpipe "$out/adapters.txt" && ! grep -qiE 'nvidia|amd|intel' "$out/adapters.txt" &&
-    echo "gpu_device.sh: only the software adapter is here: these are lavapipe's figures"
+  (nvidia-smi -L 2>&1 || true) | tee "$out/nvidia-smi.txt"
+  target/release/seepsph adapters 2>&1 | tee "$out/adapters.txt"
+  grep -q '^\* .*llvmpipe' "$out/adapters.txt" &&
+    echo "gpu_device.sh: the adapter picked is the software one: these are lavapipe's figures"
   fails=0
   for t in "$tmp"/bin/gpu_*; do
     echo "== $(basename "$t")"
