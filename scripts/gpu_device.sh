@@ -62,14 +62,18 @@ run)
   if [ "$built_in" != "$PWD" ] && [ ! -e "$built_in" ]; then
     mkdir -p "$(dirname "$built_in")" && ln -s "$PWD" "$built_in"
   fi
-  mkdir -p target/release
-  cp "$tmp/bin/seepsph" target/release/seepsph
+  # Tests that run the CLI find it at the path it was built in; where that is this very
+  # checkout (trying the script where it was prepared), the build there is left alone.
+  bin="$tmp/bin/seepsph"
+  if [ "$built_in" != "$PWD" ]; then
+    mkdir -p target/release && cp "$bin" target/release/seepsph
+  fi
   export WGPU_BACKEND=${WGPU_BACKEND:-vulkan} XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
   if [ -z "${VK_DRIVER_FILES:-}" ] && [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ]; then
     export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
   fi
   (nvidia-smi -L 2>&1 || true) | tee "$out/nvidia-smi.txt"
-  target/release/seepsph adapters 2>&1 | tee "$out/adapters.txt"
+  "$bin" adapters 2>&1 | tee "$out/adapters.txt"
   grep -q '^\* .*llvmpipe' "$out/adapters.txt" &&
     echo "gpu_device.sh: the adapter picked is the software one: these are lavapipe's figures"
   fails=0
@@ -79,7 +83,7 @@ run)
     tail -n 3 "$out/$(basename "$t").log"
   done
   echo "gpu tests: $fails executable(s) failed"
-  timeout 300 target/release/seepsph bench --dx "${DX:-0.0007}" --steps "${STEPS:-50}" \
+  timeout 300 "$bin" bench --dx "${DX:-0.0007}" --steps "${STEPS:-50}" \
     --backend gpu,cpu --passes --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
   rm -rf "$tmp"
   [ "$fails" -eq 0 ]
