@@ -305,6 +305,11 @@ fn row_cells(cc: vec2<i32>, yy: i32, p: Params) -> vec2<u32> {
 }
 
 // Linear index of the workgroup in a dispatch folded into y (more than 65535 workgroups).
+// A candidate record's position (gpu::grid::GpuGrid::cand): the bits of pos[j].
+fn cand_pos(c: vec4<u32>) -> vec2<f32> {
+    return vec2<f32>(bitcast<f32>(c.x), bitcast<f32>(c.y));
+}
+
 fn folded_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
 }

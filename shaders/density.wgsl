@@ -1,6 +1,6 @@
 // Density rate, velocity gradient and pore pressure: one gather per particle, the same
 // computation and neighbour order as cpu::density::density_strain_rate (rows cy-1..cy+1,
-// each row's cells contiguous in `sorted`, ascending particle index inside a cell).
+// each row's cells contiguous in `cand`, ascending particle index inside a cell).
 //   drho   = sum_j m (u_i - u_j) . grad_i W_ij (own phase and its walls) + delta-SPH (water),
 //            u the velocity the particles move with (vel.zw; for soil v = vel.xy)
 //   grad_v = sum_j V_j (v_j - v_i) (x) grad_i W_ij as [dvx/dx, dvx/dy, dvy/dx, dvy/dy]
@@ -16,7 +16,8 @@
 @group(0) @binding(4) var<storage, read> pressure: array<f32>;
 @group(0) @binding(5) var<storage, read> kind: array<u32>;
 @group(0) @binding(6) var<storage, read> start: array<u32>;
-@group(0) @binding(7) var<storage, read> sorted: array<u32>;
+// The candidates in cell order (gpu::grid::GpuGrid::cand): position bits, kind, index.
+@group(0) @binding(7) var<storage, read> cand: array<vec4<u32>>;
 @group(0) @binding(8) var<storage, read_write> drho_out: array<f32>;
 @group(0) @binding(9) var<storage, read_write> grad_v_out: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read_write> pore_p_out: array<f32>;
@@ -75,13 +76,14 @@ fn density_strain_rate(
         let cells = row_cells(cc, yy, params);
         let end = start[cells.y];
         for (var t = start[cells.x]; t < end; t = t + 1u) {
-            let j = sorted[t];
-            let d = xi - pos[j];
+            let c = cand[t];
+            let j = c.w;
+            let d = xi - cand_pos(c);
             let r2 = d.x * d.x + d.y * d.y;
             if r2 >= s2 {
                 continue;
             }
-            let kj = kind[j];
+            let kj = c.z;
             let same = select(is_soil_phase(kj), kj == KIND_WATER, water);
             let wall = select(is_soil_wall(kj), is_boundary(kj), water);
             if same || wall {

@@ -18,7 +18,8 @@
 @group(0) @binding(3) var<storage, read> rho: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> kind: array<u32>;
 @group(0) @binding(5) var<storage, read> start: array<u32>;
-@group(0) @binding(6) var<storage, read> sorted: array<u32>;
+// The candidates in cell order (gpu::grid::GpuGrid::cand): position bits, kind, index.
+@group(0) @binding(6) var<storage, read> cand: array<vec4<u32>>;
 // [n, v_s.x, v_s.y, f/n_soil] at water particles (solver::transport).
 @group(0) @binding(7) var<storage, read> transport: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read> acc_free: array<vec2<f32>>;
@@ -68,10 +69,11 @@ fn water_drag(i: u32) -> vec2<f32> {
         let cells = row_cells(cc, yy, p);
         let end = start[cells.y];
         for (var t = start[cells.x]; t < end; t = t + 1u) {
-            let j = sorted[t];
-            let d = xi - pos[j];
+            let c = cand[t];
+            let j = c.w;
+            let d = xi - cand_pos(c);
             let r2 = d.x * d.x + d.y * d.y;
-            if r2 >= s2 || !is_porous(kind[j]) {
+            if r2 >= s2 || !is_porous(c.z) {
                 continue;
             }
             let rk = rho[j].y;
@@ -98,10 +100,11 @@ fn soil_drag(i: u32) -> vec2<f32> {
         let cells = row_cells(cc, yy, p);
         let end = start[cells.y];
         for (var t = start[cells.x]; t < end; t = t + 1u) {
-            let j = sorted[t];
-            let d = xi - pos[j];
+            let c = cand[t];
+            let j = c.w;
+            let d = xi - cand_pos(c);
             let r2 = d.x * d.x + d.y * d.y;
-            if r2 >= s2 || kind[j] != KIND_WATER {
+            if r2 >= s2 || c.z != KIND_WATER {
                 continue;
             }
             let vol = p.mass_w / rho[j].x;

@@ -18,7 +18,8 @@
 @group(0) @binding(5) var<storage, read> stress: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> kind: array<u32>;
 @group(0) @binding(7) var<storage, read> start: array<u32>;
-@group(0) @binding(8) var<storage, read> sorted: array<u32>;
+// The candidates in cell order (gpu::grid::GpuGrid::cand): position bits, kind, index.
+@group(0) @binding(8) var<storage, read> cand: array<vec4<u32>>;
 @group(0) @binding(9) var<storage, read_write> rho_out: array<vec2<f32>>;
 @group(0) @binding(10) var<storage, read_write> pressure_out: array<f32>;
 @group(0) @binding(11) var<storage, read_write> stress_out: array<vec4<f32>>;
@@ -85,10 +86,11 @@ fn soil_filter(
         let cells = row_cells(cc, yy, params);
         let end = start[cells.y];
         for (var t = start[cells.x]; t < end; t = t + 1u) {
-            let j = sorted[t];
-            let d = xi - pos[j];
+            let c = cand[t];
+            let j = c.w;
+            let d = xi - cand_pos(c);
             let r2 = d.x * d.x + d.y * d.y;
-            if r2 >= s2 || kind[j] != KIND_SOIL {
+            if r2 >= s2 || c.z != KIND_SOIL {
                 continue;
             }
             let rr = rho[j];

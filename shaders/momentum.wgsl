@@ -1,6 +1,6 @@
 // Momentum of water (eq. 30) and soil (eq. 29) with the cross-phase sums: one gather per
 // particle, the same functions, operations and neighbour order as cpu::momentum::momentum
-// (rows cy-1..cy+1, each row's cells contiguous in `sorted`, ascending particle index inside
+// (rows cy-1..cy+1, each row's cells contiguous in `cand`, ascending particle index inside
 // a cell). Walls mirror the particle they meet, per pair (see src/cpu/momentum.rs):
 //   water: P_b = max(P_a + rho_a g (y_a - y_b), 0), tau_b = 0, rho_b = rho_a
 //   soil:  sigma_b = (min(sigma_xx,i, -p_apex), min(sigma_yy,i - gamma' (y_i - y_b), -p_apex),
@@ -24,7 +24,8 @@
 @group(0) @binding(5) var<storage, read> stress: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> kind: array<u32>;
 @group(0) @binding(7) var<storage, read> start: array<u32>;
-@group(0) @binding(8) var<storage, read> sorted: array<u32>;
+// The candidates in cell order (gpu::grid::GpuGrid::cand): position bits, kind, index.
+@group(0) @binding(8) var<storage, read> cand: array<vec4<u32>>;
 @group(0) @binding(9) var<storage, read> grad_v: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read> pore_p: array<f32>;
 // [n, v_s.x, v_s.y, f/n_soil] at water particles (solver::transport).
@@ -107,13 +108,14 @@ fn water_acc(i: u32) -> vec2<f32> {
         let cells = row_cells(cc, yy, p);
         let end = start[cells.y];
         for (var t = start[cells.x]; t < end; t = t + 1u) {
-            let j = sorted[t];
-            let d = xi - pos[j];
+            let c = cand[t];
+            let j = c.w;
+            let d = xi - cand_pos(c);
             let r2 = d.x * d.x + d.y * d.y;
             if r2 >= s2 {
                 continue;
             }
-            let kj = kind[j];
+            let kj = c.z;
             if kj == KIND_WATER || is_boundary(kj) {
                 let g = d * wendland_grad_factor(r2, p);
                 var rho_j: f32;
@@ -191,13 +193,14 @@ fn soil_acc(i: u32) -> vec2<f32> {
         let cells = row_cells(cc, yy, p);
         let end = start[cells.y];
         for (var t = start[cells.x]; t < end; t = t + 1u) {
-            let j = sorted[t];
-            let d = xi - pos[j];
+            let c = cand[t];
+            let j = c.w;
+            let d = xi - cand_pos(c);
             let r2 = d.x * d.x + d.y * d.y;
             if r2 >= s2 {
                 continue;
             }
-            let kj = kind[j];
+            let kj = c.z;
             let g = d * wendland_grad_factor(r2, p);
             if is_soil_phase(kj) || is_soil_wall(kj) {
                 var rho_j: f32;

@@ -5,6 +5,10 @@
 //                   index (its rank) and writes itself to start + rank. Deterministic.
 // Idle particles (cell NO_CELL) take no slot: only the first start[cells] slots are filled.
 // `fill` must be zeroed before scatter_atomic.
+// scatter_rank also writes each slot's candidate record cand[t] = (bits of x, bits of y,
+// kind, particle index): a gather reads its candidates contiguously, one 16-byte load each,
+// and goes through the index only for the neighbours inside the support (a third of them).
+// u32 bits, not f32, so that no hardware canonicalises them on the way.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> cell_of: array<u32>;
@@ -13,6 +17,9 @@
 @group(0) @binding(4) var<storage, read_write> unsorted_out: array<u32>;
 @group(0) @binding(5) var<storage, read> unsorted: array<u32>;
 @group(0) @binding(6) var<storage, read_write> sorted: array<u32>;
+@group(0) @binding(7) var<storage, read> pos: array<vec2<f32>>;
+@group(0) @binding(8) var<storage, read> kind: array<u32>;
+@group(0) @binding(9) var<storage, read_write> cand: array<vec4<u32>>;
 
 @compute @workgroup_size(WG_SIZE)
 fn scatter_atomic(
@@ -53,4 +60,6 @@ fn scatter_rank(
         }
     }
     sorted[a + rank] = i;
+    let x = pos[i];
+    cand[a + rank] = vec4<u32>(bitcast<u32>(x.x), bitcast<u32>(x.y), kind[i], i);
 }

@@ -94,6 +94,16 @@ fn grid_parity_kinds(
         &g.sorted[..total],
         &c.sorted[..total],
     );
+    // Each slot's candidate record: the bits of its particle's position, kind and index.
+    let cand = grid.read_cand(device, queue, &mut rb);
+    let want: Vec<[u32; 4]> = c.sorted[..total]
+        .iter()
+        .map(|&j| {
+            let (x, k) = (pos[j as usize], kind[j as usize]);
+            [x.x.to_bits(), x.y.to_bits(), k, j]
+        })
+        .collect();
+    first_mismatch(&format!("{label} cand"), &cand[..total], &want);
 }
 
 #[test]
@@ -582,9 +592,23 @@ fn scatter_rank_orders_any_slot_permutation() {
     let fill = storage_buffer(device, "fill", g.count.len() as u64 * 4);
     let unsorted = storage_init(device, "unsorted", &shuffled);
     let sorted = storage_buffer(device, "sorted", pos.len() as u64 * 4);
-    let (_atomic_bg, rank_bg) = passes
-        .scatter
-        .bind(device, &params, &cell_of, &start, &fill, &unsorted, &sorted);
+    let pos_buf = storage_init(device, "pos", &pos);
+    let kind = storage_init(device, "kind", &vec![0u32; pos.len()]);
+    let cand = storage_buffer(device, "cand", pos.len() as u64 * 16);
+    let (_atomic_bg, rank_bg) = passes.scatter.bind(
+        device,
+        &params,
+        &seepsph::gpu::grid::ScatterBuffers {
+            cell_of: &cell_of,
+            start: &start,
+            fill: &fill,
+            unsorted: &unsorted,
+            sorted: &sorted,
+            pos: &pos_buf,
+            kind: &kind,
+            cand: &cand,
+        },
+    );
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_compute_pass(&Default::default());

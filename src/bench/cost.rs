@@ -54,13 +54,14 @@ pub const PROJECT_PARTICLES: f64 = 1.0e6;
 pub const PROJECT_DISPATCH_S: f64 = 4.0e-6;
 
 /// Bytes per neighbour of a [water, soil-phase] particle by the neighbour's class [water,
-/// soil phase, wall or pile, held soil], `kind[j]` included (shaders/*.wgsl).
-const DENSITY_NB: [[f64; 4]; 2] = [[28.0, 24.0, 28.0, 24.0], [12.0, 28.0, 28.0, 28.0]];
-const MOMENTUM_NB: [[f64; 4]; 2] = [[44.0, 28.0, 20.0, 28.0], [44.0, 44.0, 20.0, 20.0]];
-const DRAG_NB: [[f64; 4]; 2] = [[4.0, 36.0, 4.0, 36.0], [52.0, 4.0, 4.0, 4.0]];
-/// Per cell row (two `start` reads) and per candidate (`sorted[t]`, `pos[j]`).
+/// soil phase, wall or pile, held soil] (shaders/*.wgsl; the kind comes with the candidate).
+const DENSITY_NB: [[f64; 4]; 2] = [[24.0, 20.0, 24.0, 20.0], [8.0, 24.0, 24.0, 24.0]];
+const MOMENTUM_NB: [[f64; 4]; 2] = [[40.0, 24.0, 16.0, 24.0], [40.0, 40.0, 16.0, 16.0]];
+const DRAG_NB: [[f64; 4]; 2] = [[0.0, 32.0, 0.0, 32.0], [48.0, 0.0, 0.0, 0.0]];
+/// Per cell row (two `start` reads) and per candidate (its record `cand[t]`: position bits,
+/// kind, index; `gpu::grid::GpuGrid::cand`).
 const ROW_B: f64 = 8.0;
-const CANDIDATE_B: f64 = 12.0;
+const CANDIDATE_B: f64 = 16.0;
 
 /// Levels of the grid's multi-level scan of cells + 1 entries (256 per workgroup).
 fn scan_levels(cells: usize) -> u32 {
@@ -96,13 +97,14 @@ pub fn model(c: &Census, p: &Params) -> Cost {
     let call = |pass: &str| -> ([f64; 2], u32, u32) {
         match pass {
             // hash_count, scan_blocks (+ scan_add per level above the first), scatter_atomic,
-            // scatter_rank (which reads its own cell); the count and fill clears.
+            // scatter_rank (which reads its own cell, and its position and kind for the 16-B
+            // candidate record it writes); the count and fill clears.
             "grid" => {
                 let own = n * 8.0
                     + nc * (8.0 + 8.0)
                     + n * 4.0
                     + nc * (4.0 + 8.0 + 4.0)
-                    + nc * (16.0 + 4.0 * c.own_cell + 4.0)
+                    + nc * (16.0 + 4.0 * c.own_cell + 4.0 + 12.0 + 16.0)
                     + cells * (8.0 + 8.0 + if levels > 1 { 8.0 } else { 0.0 });
                 ([own, 0.0], 2 + 2 * levels, 2)
             }
@@ -245,14 +247,15 @@ mod tests {
             .unwrap();
         let calls = density.calls_per_step as f64;
         assert_eq!(density.cached_bytes, calls * 76.0);
+        // 76 own, 3 rows of 8, 30 candidates of 16, 10 water neighbours of 24.
         assert_eq!(
             density.streamed_bytes,
-            calls * (76.0 + 24.0 + 360.0 + 280.0)
+            calls * (76.0 + 24.0 + 480.0 + 240.0)
         );
-        // Twice the neighbours: 28 B more per added water neighbour and call.
+        // Twice the neighbours: 24 B more per added water neighbour and call.
         c.neighbours[0][0] = 20.0;
         let d2 = model(&c, &p).passes[1].streamed_bytes;
-        assert_eq!(d2 - density.streamed_bytes, calls * 280.0);
+        assert_eq!(d2 - density.streamed_bytes, calls * 240.0);
         let total: f64 = m.passes.iter().map(|q| q.streamed_bytes).sum();
         assert_eq!(m.streamed_bytes, total);
         assert!(m.projected[1] > m.projected[0] && m.projected[0] > 0.0);

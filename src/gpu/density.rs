@@ -6,7 +6,7 @@ use super::grid::GpuGrid;
 use super::shader;
 use super::util::ParticlePass;
 
-/// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 kind, 6 start, 7 sorted
+/// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 kind, 6 start, 7 cand
 /// (read); 8 drho, 9 grad_v, 10 pore_p, 11 transport (write); 12 the gate
 /// (`util::ParticlePass`). `vel` holds (v, u).
 pub struct DensityStrainRate {
@@ -38,7 +38,7 @@ impl DensityStrainRate {
                 &st.pressure,
                 &st.kind,
                 &grid.start,
-                &grid.sorted,
+                &grid.cand,
                 &out.drho,
                 &out.grad_v,
                 &out.pore_p,

@@ -14,7 +14,7 @@ use super::util::ParticlePass;
 /// Storage buffers the drag pass binds (nine read, one written).
 pub const STORAGE_BINDINGS: u32 = 10;
 
-/// Bindings: 0 params (uniform); 1 pos, 2 the drag's vel, 3 rho, 4 kind, 5 start, 6 sorted,
+/// Bindings: 0 params (uniform); 1 pos, 2 the drag's vel, 3 rho, 4 kind, 5 start, 6 cand,
 /// 7 transport, 8 acc_free, 9 drag_rate (read); 10 acc (write); 11 the gate
 /// (`util::ParticlePass`).
 pub struct Drag {
@@ -47,7 +47,7 @@ impl Drag {
                 &st.rho,
                 &st.kind,
                 &grid.start,
-                &grid.sorted,
+                &grid.cand,
                 &rates.transport,
                 &rates.acc_free,
                 &rates.drag_rate,

@@ -9,7 +9,7 @@ use super::shader;
 use super::util::ParticlePass;
 
 /// Bindings: 0 params (uniform); 1 clock, 2 pos, 3 rho, 4 pressure, 5 stress, 6 kind,
-/// 7 start, 8 sorted (read); 9 rho, 10 pressure, 11 stress of the other set (write).
+/// 7 start, 8 cand (read); 9 rho, 10 pressure, 11 stress of the other set (write).
 pub struct SoilFilter {
     pub pass: ParticlePass,
 }
@@ -41,7 +41,7 @@ impl SoilFilter {
                 &st.stress,
                 &st.kind,
                 &grid.start,
-                &grid.sorted,
+                &grid.cand,
                 &out.rho,
                 &out.pressure,
                 &out.stress,

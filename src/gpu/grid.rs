@@ -70,7 +70,8 @@ impl HashCount {
 }
 
 /// Pass 3: scatter into cell order with a deterministic order inside each cell
-/// (shaders/scatter.wgsl: atomic slots, then each particle's rank among its cell).
+/// (shaders/scatter.wgsl: atomic slots, then each particle's rank among its cell, which
+/// also writes the slot's candidate record `cand`).
 pub struct Scatter {
     pub wg: u32,
     pub atomic_layout: wgpu::BindGroupLayout,
@@ -104,6 +105,9 @@ impl Scatter {
                 storage_entry(2, true),
                 storage_entry(5, true),
                 storage_entry(6, false),
+                storage_entry(7, true),
+                storage_entry(8, true),
+                storage_entry(9, false),
             ],
         );
         Scatter {
@@ -115,18 +119,23 @@ impl Scatter {
         }
     }
 
-    /// Bind groups (atomic, rank).
-    #[allow(clippy::too_many_arguments)]
+    /// Bind groups (atomic, rank); `pos` and `kind` of the particles, `cand` written.
     pub fn bind(
         &self,
         device: &wgpu::Device,
         params: &wgpu::Buffer,
-        cell_of: &wgpu::Buffer,
-        start: &wgpu::Buffer,
-        fill: &wgpu::Buffer,
-        unsorted: &wgpu::Buffer,
-        sorted: &wgpu::Buffer,
+        b: &ScatterBuffers<'_>,
     ) -> (wgpu::BindGroup, wgpu::BindGroup) {
+        let ScatterBuffers {
+            cell_of,
+            start,
+            fill,
+            unsorted,
+            sorted,
+            pos,
+            kind,
+            cand,
+        } = *b;
         (
             bind_group(
                 device,
@@ -150,6 +159,9 @@ impl Scatter {
                     (2, start),
                     (5, unsorted),
                     (6, sorted),
+                    (7, pos),
+                    (8, kind),
+                    (9, cand),
                 ],
             ),
         )
@@ -170,6 +182,19 @@ impl Scatter {
         pass.set_bind_group(0, rank_bg, &[]);
         dispatch_items(pass, n, self.wg);
     }
+}
+
+/// The buffers the scatter binds.
+#[derive(Clone, Copy)]
+pub struct ScatterBuffers<'a> {
+    pub cell_of: &'a wgpu::Buffer,
+    pub start: &'a wgpu::Buffer,
+    pub fill: &'a wgpu::Buffer,
+    pub unsorted: &'a wgpu::Buffer,
+    pub sorted: &'a wgpu::Buffer,
+    pub pos: &'a wgpu::Buffer,
+    pub kind: &'a wgpu::Buffer,
+    pub cand: &'a wgpu::Buffer,
 }
 
 /// The three grid passes.
@@ -207,6 +232,9 @@ pub struct GpuGrid {
     pub fill: wgpu::Buffer,
     pub unsorted: wgpu::Buffer,
     pub sorted: wgpu::Buffer,
+    /// Per slot of `sorted`: (bits of x, bits of y, kind, particle index) as vec4<u32>,
+    /// what the gathers read of each candidate.
+    pub cand: wgpu::Buffer,
     hash_bg: wgpu::BindGroup,
     scan_plan: ScanPlan,
     scatter_bgs: (wgpu::BindGroup, wgpu::BindGroup),
@@ -229,13 +257,25 @@ impl GpuGrid {
         let fill = storage_buffer(device, "fill", cells as u64 * 4);
         let unsorted = storage_buffer(device, "unsorted", n as u64 * 4);
         let sorted = storage_buffer(device, "sorted", n as u64 * 4);
+        let cand = storage_buffer(device, "cand", n as u64 * 16);
         let hash_bg = passes
             .hash_count
             .bind(device, params, pos, &cell_of, &count, kind);
         let scan_plan = passes.scan.plan(device, &count, cells, &start, cells + 1);
-        let scatter_bgs = passes
-            .scatter
-            .bind(device, params, &cell_of, &start, &fill, &unsorted, &sorted);
+        let scatter_bgs = passes.scatter.bind(
+            device,
+            params,
+            &ScatterBuffers {
+                cell_of: &cell_of,
+                start: &start,
+                fill: &fill,
+                unsorted: &unsorted,
+                sorted: &sorted,
+                pos,
+                kind,
+                cand: &cand,
+            },
+        );
         GpuGrid {
             n_particles: n,
             cells,
@@ -245,6 +285,7 @@ impl GpuGrid {
             fill,
             unsorted,
             sorted,
+            cand,
             hash_bg,
             scan_plan,
             scatter_bgs,
@@ -269,6 +310,16 @@ impl GpuGrid {
             &self.scatter_bgs.1,
             self.n_particles,
         );
+    }
+
+    /// Read the candidate records back, one per filled slot of `sorted` (tests).
+    pub fn read_cand(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        rb: &mut Readback,
+    ) -> Vec<[u32; 4]> {
+        rb.read(device, queue, &self.cand, self.n_particles as usize)
     }
 
     /// Read the grid back as a `solver::grid::Grid` (tests, diagnostics).
