@@ -103,7 +103,6 @@ pub fn neighbour_list(pos: &[Vec2], kind: &[u32], p: &Params, grid: &mut Grid) {
         let expected = std::f32::consts::PI * (p.support / p.dx).powi(2);
         grid.stride = (1.25 * expected) as usize + 8;
     }
-    let s2 = p.support * p.support;
     loop {
         let stride = grid.stride;
         grid.pair_count.resize(n, 0);
@@ -119,29 +118,19 @@ pub fn neighbour_list(pos: &[Vec2], kind: &[u32], p: &Params, grid: &mut Grid) {
                     *count = 0;
                     return 0;
                 }
-                let xi = pos[i];
-                let cc = cell_coords(xi, p);
-                let (y0, y1) = neighbour_rows(cc, p);
                 // Neighbours wait in a block, whose kernel values are computed together
                 // (`wendland_block`), before they go to the list.
                 let mut block = Block::default();
                 let mut c = 0usize;
-                for yy in y0..=y1 {
-                    let (first, past) = row_cells(cc, yy, p);
-                    for &j in &sorted[start[first] as usize..start[past] as usize] {
-                        let d = xi - pos[j as usize];
-                        let r2 = d.dot(d);
-                        if r2 < s2 {
-                            block.j[block.len] = j;
-                            block.r2[block.len] = r2;
-                            block.len += 1;
-                            if block.len == BLOCK {
-                                block.flush(slots, c, p);
-                                c += BLOCK;
-                            }
-                        }
+                scan((start, sorted), pos[i], pos, p, |j, _, r2| {
+                    block.j[block.len] = j as u32;
+                    block.r2[block.len] = r2;
+                    block.len += 1;
+                    if block.len == BLOCK {
+                        block.flush(slots, c, p);
+                        c += BLOCK;
                     }
-                }
+                });
                 let rest = block.len;
                 block.flush(slots, c, p);
                 c += rest;
