@@ -862,10 +862,14 @@ fn bench_json_has_the_documented_fields_and_passes() {
         .sum();
     assert!((sum - cost["streamed_bytes"].as_f64().unwrap()).abs() < 1e-6 * sum);
     assert!(cost["cached_bytes"].as_f64().unwrap() < sum);
-    assert!(
-        cost["dispatches_per_step"].as_u64().unwrap() >= 17,
-        "{cost}"
-    );
+    // The default leapfrog's step: the grid's 6, one for each rate pass, 3 for the time
+    // step, 2 integrations (the predictor-corrector's: 17 here).
+    let dispatches: u64 = rows
+        .iter()
+        .map(|p| p["dispatches_per_step"].as_u64().unwrap())
+        .sum();
+    assert_eq!(cost["dispatches_per_step"].as_u64().unwrap(), dispatches);
+    assert!(dispatches >= 14, "{cost}");
     assert!(cost["census"]["candidates"].as_f64().unwrap() > 0.0);
     let proj = cost["projected"].as_array().unwrap();
     assert!(proj[0].as_f64().unwrap() > 0.0 && proj[1].as_f64() > proj[0].as_f64());
@@ -887,6 +891,8 @@ fn bench_times_the_implicit_drag_pass() {
         "cpu",
         "--set",
         "run.drag=implicit",
+        "--set",
+        "run.integrator=predictor_corrector",
         "--passes",
         "--json",
         json.to_str().unwrap(),

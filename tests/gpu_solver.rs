@@ -16,7 +16,8 @@ use seepsph::cpu::CpuSolver;
 use seepsph::gpu::solver::GpuSolver;
 use seepsph::gpu::{ContextOptions, GpuContext};
 use seepsph::physics::{
-    Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
+    Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, KIND_NAMES,
+    KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
 };
 use seepsph::sim;
 use seepsph::solver::Solver;
@@ -50,12 +51,15 @@ fn gpu_solver(params: Params, state: State) -> GpuSolver {
     }
 }
 
-/// The case's setup with the leapfrog (`leapfrog`) or as in the file.
+/// The case's setup with the leapfrog (`leapfrog`) or the predictor-corrector, whatever the
+/// default.
 fn setup_with(name: &str, leapfrog: bool) -> (Params, State, f64) {
     let (mut params, state, dx) = setup(name);
-    if leapfrog {
-        params.integrator = INTEGRATOR_LEAPFROG;
-    }
+    params.integrator = if leapfrog {
+        INTEGRATOR_LEAPFROG
+    } else {
+        INTEGRATOR_PREDICTOR_CORRECTOR
+    };
     (params, state, dx)
 }
 

@@ -11,7 +11,8 @@ use glam::Vec2;
 use seepsph::case;
 use seepsph::cpu::CpuSolver;
 use seepsph::physics::{
-    drag_factors, drag_horizon, Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, KIND_SOIL, KIND_WATER,
+    drag_factors, drag_horizon, Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG,
+    INTEGRATOR_PREDICTOR_CORRECTOR, KIND_SOIL, KIND_WATER,
 };
 use seepsph::sim;
 use seepsph::state::State;
@@ -50,9 +51,11 @@ fn pair(scale: f32, w0: Vec2, leapfrog: bool) -> CpuSolver {
     let s = sim::setup(&common::kodaka(0.01));
     let mut p: Params = s.params;
     p.drag = DRAG_IMPLICIT;
-    if leapfrog {
-        p.integrator = INTEGRATOR_LEAPFROG;
-    }
+    p.integrator = if leapfrog {
+        INTEGRATOR_LEAPFROG
+    } else {
+        INTEGRATOR_PREDICTOR_CORRECTOR
+    };
     p.gravity = 0.0;
     (p.inflow_cols, p.outflow_x0, p.outflow_x1) = (0, 0.0, 0.0);
     (p.erosion_gradient, p.load_acc, p.filter_every) = (0.0, 0.0, 0);
@@ -166,14 +169,25 @@ fn the_leapfrog_relaxes_a_pair_by_the_exponential_per_step() {
 }
 
 /// A held layer (kind grid) at k = 1e-6 m/s full of water at zero pressure: only gravity
-/// drives it, i = 1 through the layer. Stepped at the CFL step, its flux is k i within 5 %
-/// from the first steps on (x = Lambda tau is about 150).
+/// drives it, i = 1 through the layer. Stepped at the CFL step (x = Lambda tau is about 200),
+/// its flux is k i within 5 % from the first step on under the predictor-corrector, from the
+/// second under the leapfrog (its first half kick takes F(y^0), the rate at rest, so the first
+/// step's flux is 0.74 k i; measured).
 #[test]
 fn a_column_at_k_1e_6_carries_darcys_flux_at_the_cfl_step() {
+    for (integrator, first) in [("predictor_corrector", 1), ("leapfrog", 2)] {
+        darcy_at_k_1e_6(integrator, first);
+    }
+}
+
+fn darcy_at_k_1e_6(integrator: &str, first: u32) {
     let text = std::fs::read_to_string("cases/darcy_column.toml")
         .unwrap()
         .replace("permeability = 1.0e-2", "permeability = 1.0e-6")
-        .replace("[run]", "[run]\ndrag = \"implicit\"");
+        .replace(
+            "[run]",
+            &format!("[run]\ndrag = \"implicit\"\nintegrator = \"{integrator}\""),
+        );
     let c = case::parse(&text, "test").unwrap();
     case::validate(&c).unwrap();
     let s = sim::setup(&c);
@@ -194,8 +208,8 @@ fn a_column_at_k_1e_6_carries_darcys_flux_at_the_cfl_step() {
         let i = head_gradient(st, 1000.0 * c.gravity, 0.1, 0.2, 2.0 * dx);
         let dt = solver.last_dt as f64;
         eprintln!(
-            "step {step}: dt {dt:.3e} s = {:.0} x the explicit drag limit, q {q:.4e} m/s, i \
-             {i:.4}, q / (k i) {:.4}",
+            "{integrator} step {step}: dt {dt:.3e} s = {:.0} x the explicit drag limit, q \
+             {q:.4e} m/s, i {i:.4}, q / (k i) {:.4}",
             dt / explicit_limit,
             q / (k * i)
         );
@@ -203,9 +217,12 @@ fn a_column_at_k_1e_6_carries_darcys_flux_at_the_cfl_step() {
             dt > 100.0 * explicit_limit,
             "dt {dt} limit {explicit_limit}"
         );
+        if step < first {
+            continue;
+        }
         assert!(
             (q / (k * i) - 1.0).abs() < 0.05,
-            "step {step}: flux {q:e} against k i = {:e} (i = {i})",
+            "{integrator} step {step}: flux {q:e} against k i = {:e} (i = {i})",
             k * i
         );
     }

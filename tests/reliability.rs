@@ -210,12 +210,57 @@ fn gpu_resume_is_bit_identical() {
     resume_is_exact("gpu", 100, &["--vtk"]);
 }
 
-/// The leapfrog carries its rates from one step to the next: the checkpoint stores them.
+/// The two tests above run the default leapfrog, which carries its rates from one step to
+/// the next in the checkpoint; the predictor-corrector carries none.
 #[test]
-fn leapfrog_resume_is_bit_identical_on_both_backends() {
-    let lf = ["--set", "run.integrator=leapfrog"];
-    resume_is_exact("cpu", 170, &lf);
-    resume_is_exact("gpu", 100, &lf);
+fn predictor_corrector_resume_is_bit_identical_on_both_backends() {
+    let pc = ["--set", "run.integrator=predictor_corrector"];
+    resume_is_exact("cpu", 170, &pc);
+    resume_is_exact("gpu", 100, &pc);
+}
+
+/// A checkpoint from before the leapfrog became the default (its run options name no
+/// integrator, its case text has no `run.integrator`) ran the predictor-corrector: it
+/// resumes with it, bit-identical to an uninterrupted predictor-corrector run, and its
+/// summary names it.
+#[test]
+fn an_older_checkpoint_resumes_with_the_scheme_it_ran() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("old"), tmp.path().join("whole"));
+    let pc = [
+        "--checkpoint-every",
+        "0",
+        "--set",
+        "run.integrator=predictor_corrector",
+    ];
+    run_steps(&a, "cpu", 120, &pc);
+    // Make it an older checkpoint: the case text as in the file, no sets, no integrator.
+    let (path, mut ck, _) = checkpoint::newest_valid(&a).unwrap();
+    let mut spec: Value = serde_json::from_str(&ck.spec).unwrap();
+    let file_text = std::fs::read_to_string(root().join(CASE)).unwrap();
+    assert!(
+        !file_text.contains("integrator"),
+        "the case file names no integrator"
+    );
+    spec["case_text"] = Value::String(file_text);
+    spec["set"] = Value::Array(vec![]);
+    spec.as_object_mut().unwrap().remove("integrator");
+    ck.spec = spec.to_string();
+    std::fs::write(&path, ck.to_bytes()).unwrap();
+    let out = resume(&a, &["--steps", "240"]);
+    assert_code(&out, 0, "resume of the older checkpoint");
+    run_steps(&b, "cpu", 240, &pc);
+    let (ca, cb) = (newest(&a), newest(&b));
+    assert!(
+        ca.solver == cb.solver,
+        "the older checkpoint did not resume with the predictor-corrector"
+    );
+    assert_eq!(summary(&a)["integrator"], "predictor_corrector");
+    let spec: Value = serde_json::from_str(&ca.spec).unwrap();
+    assert_eq!(
+        spec["integrator"], "predictor_corrector",
+        "recorded from now on"
+    );
 }
 
 /// The checksum catches cut and flipped bytes, everywhere in the file.

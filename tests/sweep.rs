@@ -202,6 +202,27 @@ fn collect_writes_the_table_and_the_design_chart() {
     assert!(lines[1..]
         .iter()
         .all(|l| l.split(',').nth(col("status")) == Some("ok")));
+    assert!(
+        lines[1..]
+            .iter()
+            .all(|l| l.split(',').nth(col("integrator")) == Some("leapfrog")),
+        "{csv}"
+    );
+    assert!(!text(&o.stderr).contains("warning"), "{}", text(&o.stderr));
+    // One run redone with the other scheme (as a sweep completed after the default
+    // changed would have): collect warns.
+    let first = d
+        .join(lines[1].split(',').next().unwrap())
+        .join("summary.json");
+    let s = std::fs::read_to_string(&first).unwrap();
+    std::fs::write(&first, s.replace("\"leapfrog\"", "\"predictor_corrector\"")).unwrap();
+    let o2 = seepsph(&["collect", ds]);
+    assert_code(&o2, 0, "collect of mixed integrators");
+    assert!(
+        text(&o2.stderr).contains("different integrators (predictor_corrector, leapfrog)"),
+        "{}",
+        text(&o2.stderr)
+    );
     let png = std::fs::read(d.join("design_chart.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let o = seepsph(&["collect", tmp.path().to_str().unwrap()]);

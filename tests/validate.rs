@@ -22,13 +22,14 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `--integrator leapfrog` runs the case with one force evaluation per step, reports the
-/// choice, and the column still settles within the hydrostatic tolerance.
+/// `--integrator predictor_corrector` runs the case with the scheme that is not the default
+/// (two force evaluations per step), reports the choice, and the column still settles
+/// within the hydrostatic tolerance.
 #[test]
-fn hydrostatic_quick_with_the_leapfrog() {
+fn hydrostatic_quick_with_the_predictor_corrector() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = opts(dir.path().join("v"), root());
-    o.integrator = Some("leapfrog".into());
+    o.integrator = Some("predictor_corrector".into());
     let r = validate::run_cases(&["hydrostatic".into()], &o).expect("runs");
     let c = &r.cases[0];
     assert_eq!(c.status, "ok");
@@ -39,14 +40,14 @@ fn hydrostatic_quick_with_the_leapfrog() {
         &std::fs::read_to_string(dir.path().join("v/validation.json")).unwrap(),
     )
     .unwrap();
-    assert_eq!(j["integrator"], "leapfrog");
+    assert_eq!(j["integrator"], "predictor_corrector");
     assert_eq!(j["drag"], "as in the case files");
     let s: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("v/hydrostatic/run/summary.json")).unwrap(),
     )
     .unwrap();
     assert_eq!(
-        s["integrator"], "leapfrog",
+        s["integrator"], "predictor_corrector",
         "summary.json names the integrator"
     );
     assert_eq!(s["drag"], "explicit", "summary.json names the drag");

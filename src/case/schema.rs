@@ -288,7 +288,8 @@ pub struct Run {
     /// Courant number of the CFL time-step limit.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// "predictor_corrector" (two force evaluations per step) or "leapfrog" (one).
+    /// "leapfrog" (one force evaluation per step, the default since 2026-12-23) or
+    /// "predictor_corrector" (two; the default before).
     #[serde(default = "default_integrator")]
     pub integrator: String,
     /// "explicit" (the drag in the momentum pass; its rate limits dt) or "implicit" (each
@@ -376,7 +377,7 @@ fn default_output_interval() -> f64 {
     0.01
 }
 fn default_integrator() -> String {
-    "predictor_corrector".into()
+    "leapfrog".into()
 }
 fn default_drag() -> String {
     "explicit".into()

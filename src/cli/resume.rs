@@ -36,6 +36,44 @@ pub struct RunSpec {
     /// The `--set` options as given (already applied to `case_text`).
     #[serde(default)]
     pub set: Vec<String>,
+    /// `run.integrator` as the run resolved it; absent in checkpoints from before the
+    /// leapfrog became the default (2026-12-23), whose runs without the key in their case
+    /// text ran the predictor-corrector (`pin_integrator`).
+    #[serde(default)]
+    pub integrator: Option<String>,
+}
+
+/// The default integrator before 2026-12-23, which an older checkpoint's run took where its
+/// case text has no `run.integrator`.
+const OLD_DEFAULT_INTEGRATOR: &str = "predictor_corrector";
+
+/// A checkpoint from before the integrator was recorded resumes with the scheme it ran: the
+/// old default written into its case text where the text has no `run.integrator`.
+fn pin_integrator(spec: &mut RunSpec, path: &Path) -> Result<(), String> {
+    if spec.integrator.is_some() {
+        return Ok(());
+    }
+    let origin = path.display().to_string();
+    let table: toml::Table = spec
+        .case_text
+        .parse()
+        .map_err(|e| format!("{origin}: stored case text: {e}"))?;
+    let given = table
+        .get("run")
+        .and_then(|r| r.get("integrator"))
+        .and_then(|v| v.as_str())
+        .map(str::to_string);
+    let integrator = match given {
+        Some(i) => i,
+        None => {
+            let set = format!("run.integrator=\"{OLD_DEFAULT_INTEGRATOR}\"");
+            spec.case_text = seepsph::case::apply_sets(&spec.case_text, &origin, &[set])
+                .map_err(|e| e.to_string())?;
+            OLD_DEFAULT_INTEGRATOR.to_string()
+        }
+    };
+    spec.integrator = Some(integrator);
+    Ok(())
 }
 
 /// `run --resume DIR`: the newest valid checkpoint of DIR and the options it stores, with
@@ -82,9 +120,10 @@ pub fn resume_opts(dir: &Path, cli: RunArgs) -> Result<(RunArgs, Checkpoint), St
     for w in warnings {
         eprintln!("{w}; using an older one");
     }
-    let spec: RunSpec = serde_json::from_str(&ck.spec)
+    let mut spec: RunSpec = serde_json::from_str(&ck.spec)
         .map_err(|e| format!("{}: unreadable run options: {e}", path.display()))?;
     super::folder::check_one_run(dir, &path, &spec, &ck)?;
+    pin_integrator(&mut spec, &path)?;
     eprintln!(
         "notice: resuming {} from {} (step {}, t = {:.6} s)",
         spec.case_file.display(),

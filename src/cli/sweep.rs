@@ -231,8 +231,11 @@ fn result_line(run: &Path) -> String {
 
 pub fn collect(a: &CollectArgs) -> ExitCode {
     match sweep::collect::collect(&a.dir) {
-        Ok((csv, png)) => {
-            println!("{} and {}", csv.display(), png.display());
+        Ok(c) => {
+            for w in &c.warnings {
+                eprintln!("warning: {w}");
+            }
+            println!("{} and {}", c.csv.display(), c.chart.display());
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -1,15 +1,17 @@
 //! `seepsph collect DIR`: the runs of a sweep read back from their summary.json into
 //! `DIR/sweep.csv` (the varied inputs, onset head and time, Terzaghi's head for the same
 //! geometry, their ratio, the first sand under the pile, the largest uplift, wall time,
-//! status) and `DIR/design_chart.png`: the onset head against the first varied quantity,
-//! with Terzaghi's curve for the same geometries on the same axes.
+//! status, integrator) and `DIR/design_chart.png`: the onset head against the first varied
+//! quantity, with Terzaghi's curve for the same geometries on the same axes; and a warning
+//! where the runs took different integrators without `run.integrator` being varied (a sweep
+//! begun before the default changed and completed after).
 
 use super::{read_manifest, Manifest};
 use crate::validate::plot::{Plot, Style};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// The columns of sweep.csv after the varied keys.
+/// The columns of sweep.csv after the varied keys (then `integrator`, a word).
 pub const COLUMNS: &[&str] = &[
     "status",
     "onset_head_m",
@@ -23,8 +25,10 @@ pub const COLUMNS: &[&str] = &[
     "simulated_embedment_m",
 ];
 
-/// One run's row: the varied values (as given), then `COLUMNS`.
-fn row(m: &Manifest, dir: &Path, k: usize) -> (Vec<String>, Vec<Option<f64>>, String) {
+/// One run's row: the varied values (as given), then `COLUMNS`, then the integrator.
+type Row = (Vec<String>, Vec<Option<f64>>, String, String);
+
+fn row(m: &Manifest, dir: &Path, k: usize) -> Row {
     let r = &m.runs[k];
     let values: Vec<String> = r
         .set
@@ -35,7 +39,12 @@ fn row(m: &Manifest, dir: &Path, k: usize) -> (Vec<String>, Vec<Option<f64>>, St
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
     let Some(s) = s else {
-        return (values, vec![None; COLUMNS.len() - 1], "not run".into());
+        return (
+            values,
+            vec![None; COLUMNS.len() - 1],
+            "not run".into(),
+            String::new(),
+        );
     };
     let num = |v: &Value| v.as_f64();
     let nums = vec![
@@ -50,7 +59,15 @@ fn row(m: &Manifest, dir: &Path, k: usize) -> (Vec<String>, Vec<Option<f64>>, St
         num(&s["sheet_pile"]["simulated_embedment_m"]),
     ];
     let status = s["status"].as_str().unwrap_or("unknown").to_string();
-    (values, nums, status)
+    let integrator = s["integrator"].as_str().unwrap_or("").to_string();
+    (values, nums, status, integrator)
+}
+
+/// What `collect` wrote, and what it warns of.
+pub struct Collected {
+    pub csv: PathBuf,
+    pub chart: PathBuf,
+    pub warnings: Vec<String>,
 }
 
 /// One curve pair of the chart: its label (the other varied values), the simulated onsets
@@ -61,8 +78,8 @@ fn cell(v: Option<f64>) -> String {
     v.map(|x| format!("{x}")).unwrap_or_default()
 }
 
-/// Write sweep.csv and design_chart.png; returns their paths.
-pub fn collect(dir: &Path) -> Result<(PathBuf, PathBuf), String> {
+/// Write sweep.csv and design_chart.png.
+pub fn collect(dir: &Path) -> Result<Collected, String> {
     let m = read_manifest(dir).ok_or_else(|| {
         format!(
             "{}: no {} (not a sweep folder)",
@@ -72,16 +89,31 @@ pub fn collect(dir: &Path) -> Result<(PathBuf, PathBuf), String> {
     })??;
     let mut csv: Vec<String> = m.vary.iter().map(|v| v.key.clone()).collect();
     csv.extend(COLUMNS.iter().map(|c| c.to_string()));
+    csv.push("integrator".into());
     let mut text = format!("name,{}\n", csv.join(","));
     let mut rows = Vec::new();
+    let mut schemes: Vec<String> = Vec::new();
     for k in 0..m.runs.len() {
-        let (values, nums, status) = row(&m, dir, k);
+        let (values, nums, status, integrator) = row(&m, dir, k);
         let mut line = vec![m.runs[k].name.clone()];
         line.extend(values.iter().cloned());
         line.push(status.clone());
         line.extend(nums.iter().map(|v| cell(*v)));
+        line.push(integrator.clone());
         text += &format!("{}\n", line.join(","));
+        if !integrator.is_empty() && !schemes.contains(&integrator) {
+            schemes.push(integrator);
+        }
         rows.push((values, nums));
+    }
+    let mut warnings = Vec::new();
+    if schemes.len() > 1 && !m.vary.iter().any(|v| v.key == "run.integrator") {
+        warnings.push(format!(
+            "the runs took different integrators ({}) though run.integrator is not varied \
+             (a sweep begun before the default changed, 2026-12-23): the onsets are not one \
+             study; rerun it with --set run.integrator=... (see the integrator column)",
+            schemes.join(", ")
+        ));
     }
     let csv_path = dir.join("sweep.csv");
     crate::output::write_atomic(&csv_path, text.as_bytes())
@@ -138,5 +170,9 @@ pub fn collect(dir: &Path) -> Result<(PathBuf, PathBuf), String> {
     crate::validate::plot::register_font();
     let png = dir.join("design_chart.png");
     plot.draw(&png)?;
-    Ok((csv_path, png))
+    Ok(Collected {
+        csv: csv_path,
+        chart: png,
+        warnings,
+    })
 }
