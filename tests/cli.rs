@@ -528,6 +528,54 @@ fn check_prints_derived_constants() {
         "kodaka2001 i_c:\n{out}"
     );
     assert!(out.contains("c_soil = "), "soil constants:\n{out}");
+    assert!(
+        !out.contains("warning"),
+        "the shipped flagship warns:\n{out}"
+    );
+}
+
+/// The leapfrog (the default) above its largest stable cfl: `check` and `run` warn and name
+/// the way out; the predictor-corrector at the same cfl does not.
+#[test]
+fn a_leapfrog_cfl_above_its_stable_range_is_warned_of() {
+    let o = seepsph(&["check", "cases/hydrostatic.toml", "--set", "run.cfl=0.7"]);
+    assert_code(&o, 0, "check at cfl 0.7");
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("warning         run.cfl = 0.7 is above 0.5")
+            && out.contains("run.integrator = \"predictor_corrector\""),
+        "{out}"
+    );
+    let o = seepsph(&[
+        "check",
+        "cases/hydrostatic.toml",
+        "--set",
+        "run.cfl=0.7",
+        "--set",
+        "run.integrator=predictor_corrector",
+    ]);
+    assert!(!text(&o.stdout).contains("warning"), "{}", text(&o.stdout));
+    let dir = tempfile::tempdir().unwrap();
+    let o = seepsph(&[
+        "run",
+        "cases/hydrostatic.toml",
+        "--set",
+        "run.cfl=0.7",
+        "--steps",
+        "2",
+        "--backend",
+        "cpu",
+        "--frame-every",
+        "0",
+        "--out",
+        dir.path().join("r").to_str().unwrap(),
+    ]);
+    assert_code(&o, 0, "run at cfl 0.7, two steps");
+    assert!(
+        text(&o.stderr).contains("warning: run.cfl = 0.7 is above 0.5"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 /// At k = 1e-6 m/s the explicit drag sets dt0 (2.4e-7 s); with `run.drag = "implicit"` the

@@ -1,10 +1,29 @@
 //! What the setup asks of a case: the deepest water (the sound speed), the soil's depth and
-//! surface, the inflow with its defaults filled in, and the particle count estimated before
-//! anything is allocated.
+//! surface, the inflow with its defaults filled in, the particle count estimated before
+//! anything is allocated, and the warnings on a valid case that `check` and `run` print.
 
 use super::schema::{CaseFile, Region};
 
+/// The largest Courant number at which the leapfrog kept the hydrostatic column within its
+/// 2 % pressure tolerance (docs/performance.md "Integrators": 0.6 drifted to 15.9 %, 0.7 blew
+/// up; the predictor-corrector held to 0.8).
+pub const LEAPFROG_STABLE_CFL: f64 = 0.5;
+
 impl CaseFile {
+    /// What a valid case may still get wrong, in words (none for the shipped cases).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.run.integrator == "leapfrog" && self.run.cfl > LEAPFROG_STABLE_CFL {
+            w.push(format!(
+                "run.cfl = {} is above {LEAPFROG_STABLE_CFL}, the largest at which the leapfrog \
+                 (run.integrator, the default since 2026-12-23) kept a column at rest stable; \
+                 lower it or set run.integrator = \"predictor_corrector\"",
+                self.run.cfl
+            ));
+        }
+        w
+    }
+
     /// Highest water level of the case [m]: of any region, or the inflow's highest target
     /// level (0 without water). Sets the sound speed (eq. 17).
     pub fn water_depth(&self) -> f64 {

@@ -154,4 +154,7 @@ fn print_check(c: &CaseFile, path: &Path) {
         );
     }
     print_pile(c);
+    for w in c.warnings() {
+        println!("warning         {w}");
+    }
 }

@@ -57,6 +57,9 @@ fn run_cmd(o: RunArgs, ck: Option<Checkpoint>) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    for w in c.warnings() {
+        eprintln!("warning: {w}");
+    }
     let style = match o.frame.style() {
         Ok(s) => s,
         Err(e) => {
