@@ -152,9 +152,9 @@ fn water_acc(i: u32) -> vec2<f32> {
                 let rj = rho[j];
                 let d_j = drag_coefficient(skeleton_porosity(rj.y, p), p);
                 let vol = p.mass_s / rj.y;
-                let c = vol * wendland_w(r2, p) * d_j;
-                drag = drag + (vdi - vel_drag[j].xy) * c;
-                rate = rate + c;
+                let wd = vol * wendland_w(r2, p) * d_j;
+                drag = drag + (vdi - vel_drag[j].xy) * wd;
+                rate = rate + wd;
             }
         }
     }
@@ -241,9 +241,9 @@ fn soil_acc(i: u32) -> vec2<f32> {
                 // Equal and opposite to the water's drag on its water mass n_a m.
                 let t = transport[j];
                 let s_a = drag_scale(t) * soil_drag_share(t.x, n_i, p);
-                let c = vol * wendland_w(r2, p) * s_a;
-                drag = drag + (vel_drag[j].xy - vdi) * c;
-                rate = rate + c;
+                let wd = vol * wendland_w(r2, p) * s_a;
+                drag = drag + (vel_drag[j].xy - vdi) * wd;
+                rate = rate + wd;
             } else if is_boundary(kj) {
                 // The pore pressure continued hydrostatically into the wall.
                 pore = pore + g * (p.mass_w * p.gravity * d.y);
