@@ -98,7 +98,7 @@ fn soil_wall_velocity(kj: u32, xj: vec2<f32>, vi: vec2<f32>, p: Params) -> vec2<
         return vec2<f32>(0.0);
     }
     let n = n0 / len;
-    return vi - n * (vi.x * n.x + vi.y * n.y);
+    return vi - n * (2.0 * (vi.x * n.x + vi.y * n.y));
 }
 
 // The sign of the shear stress a wall mirrors (physics::soil_wall_shear_sign).

@@ -847,7 +847,7 @@ fn a_surface_load_carries_q_over_its_span() {
 }
 
 #[test]
-fn a_free_slip_wall_moves_with_the_soil_along_itself() {
+fn a_free_slip_wall_is_the_soil_particles_mirror_image() {
     use seepsph::physics::{
         soil_wall_shear_sign, soil_wall_velocity, KIND_PILE, KIND_WALL, SOIL_WALLS_FREE_SLIP,
     };
@@ -861,22 +861,23 @@ fn a_free_slip_wall_moves_with_the_soil_along_itself() {
     );
     assert_eq!(soil_wall_shear_sign(KIND_WALL, &p), 1.0);
     p.soil_walls = SOIL_WALLS_FREE_SLIP;
-    // Left and right walls keep the vertical part, the floor the horizontal part.
+    // The image across the wall: left and right walls keep the vertical part and reverse
+    // the horizontal one, the floor the other way round.
     assert_eq!(
         soil_wall_velocity(KIND_WALL, Vec2::new(-0.01, 0.5), v, &p),
-        Vec2::new(0.0, -0.2)
+        Vec2::new(-0.3, -0.2)
     );
     assert_eq!(
         soil_wall_velocity(KIND_WALL, Vec2::new(1.01, 0.5), v, &p),
-        Vec2::new(0.0, -0.2)
+        Vec2::new(-0.3, -0.2)
     );
     assert_eq!(
         soil_wall_velocity(KIND_WALL, Vec2::new(0.5, -0.01), v, &p),
-        Vec2::new(0.3, 0.0)
+        Vec2::new(0.3, 0.2)
     );
-    // A corner: the part along the diagonal removed.
+    // A corner: the part along the diagonal reversed.
     let c = soil_wall_velocity(KIND_WALL, Vec2::new(-0.01, -0.01), v, &p);
-    assert!((c - Vec2::new(0.25, -0.25)).length() < 1e-6, "{c}");
+    assert!((c - Vec2::new(0.2, -0.3)).length() < 1e-6, "{c}");
     assert_eq!(soil_wall_shear_sign(KIND_WALL, &p), -1.0);
     // The pile stays a no-slip wall.
     assert_eq!(

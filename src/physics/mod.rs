@@ -190,9 +190,14 @@ pub const INTEGRATOR_LEAPFROG: u32 = 1;
 
 /// The velocity a wall particle of kind `kj` at `xj` has in the strain rate of a soil
 /// particle moving at `vi`. No slip: at rest. Free slip, for the tank's walls and floor (not
-/// the pile nor held soil): the soil's velocity less its part along the wall's inward normal
-/// n, vi - (vi . n) n, so the soil's strain rate sees no shear from the wall; the wall's
-/// mirrored stress then reverses the shear (`soil_wall_shear_sign`), so the wall takes none.
+/// the pile nor held soil): the mirror image of the soil particle across the wall,
+/// vi - 2 (vi . n) n with n the wall's inward normal: the soil's velocity along the wall is
+/// kept, so its strain rate sees no shear from the wall (the wall's mirrored stress then
+/// reverses the shear, `soil_wall_shear_sign`, so the wall takes none), and its velocity into
+/// the wall is reversed, so a particle closing on the wall is compressed from both sides as
+/// by its image (a wall with the normal part at rest halves that rate beside it: measured in
+/// `validate consolidation --quick`, the excess pore pressure at T_v = 0.05 was 10.7 % of q
+/// off the series with it, 6.3 % with the image, docs/validation.md "Consolidation").
 /// With no slip, the strain rate builds shear beside the walls and the mirrored stress
 /// carries it into the soil beside: under a surface load the soil within about H of a wall
 /// sheds its load onto the middle (measured in a dry column: +40 Pa beside the walls and +175
@@ -219,7 +224,7 @@ pub fn soil_wall_velocity(kj: u32, xj: glam::Vec2, vi: glam::Vec2, p: &Params) -
         return glam::Vec2::ZERO;
     }
     let n = n0 / len;
-    vi - n * (vi.x * n.x + vi.y * n.y)
+    vi - n * (2.0 * (vi.x * n.x + vi.y * n.y))
 }
 
 /// The sign of the shear stress a wall of kind `kj` mirrors from a soil particle: the same
