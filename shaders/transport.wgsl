@@ -80,7 +80,7 @@ fn load_acceleration(k: u32, x: vec2<f32>, p: Params) -> f32 {
 }
 
 // The wall's velocity in a soil particle's strain rate (physics::soil_wall_velocity): at rest,
-// or with free slip at the tank's walls the soil's own less its part along the inward normal.
+// or with free slip at the tank's walls the particle's mirror image, vi - 2 (vi . n) n.
 fn soil_wall_velocity(kj: u32, xj: vec2<f32>, vi: vec2<f32>, p: Params) -> vec2<f32> {
     if p.soil_walls != 1u || kj != KIND_WALL {
         return vec2<f32>(0.0);
