@@ -18,7 +18,9 @@
 @group(0) @binding(6) var<storage, read> start: array<u32>;
 // The candidates in cell order (gpu::grid::GpuGrid::cand): position bits, kind, index.
 @group(0) @binding(7) var<storage, read> cand: array<vec4<u32>>;
-@group(0) @binding(8) var<storage, read_write> drho_out: array<f32>;
+// (drho, seep): this pass writes drho (.x), the momentum pass the seepage gradient (.y), so
+// that the integrate pass reads both from one binding (gpu::buffers::GpuRates::drho_seep).
+@group(0) @binding(8) var<storage, read_write> drho_out: array<vec2<f32>>;
 @group(0) @binding(9) var<storage, read_write> grad_v_out: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read_write> pore_p_out: array<f32>;
 @group(0) @binding(11) var<storage, read_write> transport_out: array<vec4<f32>>;
@@ -46,7 +48,7 @@ fn density_strain_rate(
     }
     let ki = kind[i];
     if !is_mobile(ki) {
-        drho_out[i] = 0.0;
+        drho_out[i].x = 0.0;
         grad_v_out[i] = vec4<f32>(0.0);
         pore_p_out[i] = 0.0;
         transport_out[i] = vec4<f32>(1.0, 0.0, 0.0, 1.0);
@@ -134,7 +136,7 @@ fn density_strain_rate(
     } else if w_sum > 0.0 {
         pore = pw_sum / w_sum;
     }
-    drho_out[i] = drho;
+    drho_out[i].x = drho;
     grad_v_out[i] = l;
     pore_p_out[i] = pore;
     transport_out[i] = t;

@@ -14,6 +14,11 @@
 // target) copies every particle unchanged. At the end of the corrector the erosion law
 // (erosion_step) may turn soil into sediment and back: `kind` is shared by both sets and
 // each invocation touches only its own particle's kind.
+// x, rho and rho_kin are summed compensated (solver::compensated, compensated_add below)
+// with the residuals in `residual`, one buffer outside the ping-pong sets, read and written
+// only here, each invocation its own particle's: the predictor and the kick-drift's
+// prediction use them without keeping new ones; the corrector writes y^{n+1}'s, the
+// kick-drift x^{n+1}'s with the half kick's density residuals, the kick the final density's.
 
 struct Stage {
     // 0: predictor, 1: corrector, 2: kick-drift, 3: kick (solver::Stage).
@@ -41,7 +46,8 @@ const STAGE_KICK: u32 = 3u;
 @group(0) @binding(6) var<storage, read> pressure_n: array<f32>;
 @group(0) @binding(7) var<storage, read_write> stress_n: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> kind: array<u32>;
-@group(0) @binding(9) var<storage, read> drho: array<f32>;
+// (drho, seep): the density pass's rate and the momentum pass's seepage gradient.
+@group(0) @binding(9) var<storage, read> drho_seep: array<vec2<f32>>;
 @group(0) @binding(10) var<storage, read> dstress: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read> acc: array<vec2<f32>>;
 @group(0) @binding(12) var<storage, read_write> pos_out: array<vec2<f32>>;
@@ -49,9 +55,24 @@ const STAGE_KICK: u32 = 3u;
 @group(0) @binding(14) var<storage, read_write> rho_out: array<vec2<f32>>;
 @group(0) @binding(15) var<storage, read_write> pressure_out: array<f32>;
 @group(0) @binding(16) var<storage, read_write> stress_out: array<vec4<f32>>;
-@group(0) @binding(17) var<storage, read> seep: array<f32>;
+// The rounding residuals of (x, y, rho, rho_kin) (state::State::residual).
+@group(0) @binding(17) var<storage, read_write> residual: array<vec4<f32>>;
 // [n, v_s.x, v_s.y, f] at water particles: water moves with its transport velocity.
 @group(0) @binding(18) var<storage, read> transport: array<vec4<f32>>;
+
+// x bit for bit, opaque to the shader compiler (as momentum.wgsl's fence): Mesa's llvmpipe
+// reassociates sums not marked exact: it would fold y - ((x + y) - x) to 0 and add
+// x + (inc + lo) in another order.
+fn fence(x: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) | (params.n_particles >> 31u));
+}
+
+// x + inc with x's residual lo: (sum, its residual) (solver::compensated_add).
+fn compensated_add(x: f32, inc: f32, lo: f32) -> vec2<f32> {
+    let y = fence(inc + lo);
+    let s = fence(x + y);
+    return vec2<f32>(s, y - fence(s - x));
+}
 
 @compute @workgroup_size(WG_SIZE)
 fn integrate(
@@ -74,47 +95,78 @@ fn integrate(
     var rho_k = rr_n.y;
     var pr = pressure_n[i];
     var s = stress_n[i];
+    var lo = vec4<f32>(0.0);
     if is_mobile(k) && dt > 0.0 {
         let half = 0.5 * dt;
         let a = acc[i];
         let ds = dstress[i];
         let t = transport[i];
+        let dr = drho_seep[i].x;
+        let ln = residual[i];
         if stage.stage == STAGE_PREDICTOR {
             v = vu_n.xy + a * half;
-            x = pos_n[i] + vu_n.zw * half;
-            rho = rr_n.x + half * drho[i];
-            rho_k = rr_n.y + half * drho[i];
+            let dx = vu_n.zw * half;
+            x = vec2<f32>(
+                compensated_add(pos_n[i].x, dx.x, ln.x).x,
+                compensated_add(pos_n[i].y, dx.y, ln.y).x,
+            );
+            rho = compensated_add(rr_n.x, half * dr, ln.z).x;
+            rho_k = compensated_add(rr_n.y, half * dr, ln.w).x;
             s = stress_n[i] + half * ds;
         } else if stage.stage == STAGE_KICK {
             v = vu_n.xy + a * half;
-            rho = rr_n.x + half * drho[i];
-            rho_k = rr_n.y + half * drho[i];
+            let r1 = compensated_add(rr_n.x, half * dr, ln.z);
+            let k1 = compensated_add(rr_n.y, half * dr, ln.w);
+            rho = r1.x;
+            rho_k = k1.x;
+            lo = vec4<f32>(ln.xy, r1.y, k1.y);
             s = stress_n[i] + half * ds;
         } else {
             let v_half = vu_n.xy + a * half;
-            x = pos_n[i] + transport_velocity(v_half, t) * dt;
+            let dx = transport_velocity(v_half, t) * dt;
+            let x1 = compensated_add(pos_n[i].x, dx.x, ln.x);
+            let y1 = compensated_add(pos_n[i].y, dx.y, ln.y);
+            x = vec2<f32>(x1.x, y1.x);
             v = vu_n.xy + a * dt;
-            rho = rr_n.x + dt * drho[i];
-            rho_k = rr_n.y + dt * drho[i];
+            let r1 = compensated_add(rr_n.x, dt * dr, ln.z);
+            let k1 = compensated_add(rr_n.y, dt * dr, ln.w);
+            rho = r1.x;
+            rho_k = k1.x;
+            lo = vec4<f32>(x1.y, y1.y, r1.y, k1.y);
             s = stress_n[i] + dt * ds;
             if stage.stage == STAGE_KICK_DRIFT {
                 // The half kick, kept for the kick (cpu::integrate::keep_half).
+                let rh = compensated_add(rr_n.x, half * dr, ln.z);
+                let kh = compensated_add(rr_n.y, half * dr, ln.w);
                 pos_n[i] = x;
                 vel_n[i] = vec4<f32>(v_half, transport_velocity(v_half, t));
-                rho_n[i] = vec2<f32>(rr_n.x + half * drho[i], rr_n.y + half * drho[i]);
+                rho_n[i] = vec2<f32>(rh.x, kh.x);
                 stress_n[i] = stress_n[i] + half * ds;
+                lo = vec4<f32>(x1.y, y1.y, rh.y, kh.y);
             }
         }
         u = transport_velocity(v, t);
+        var capped = rho;
         if k == KIND_SOIL {
             // Tension cut-off: restart cracked soil from the apex density.
-            rho = max(rho, params.rho_apex_s);
+            capped = max(rho, params.rho_apex_s);
         } else if k == KIND_SEDIMENT {
             // Loose grains carry no tension at all.
-            rho = max(rho, params.rho0_s);
+            capped = max(rho, params.rho0_s);
+        }
+        if capped != rho {
+            rho = capped;
+            if stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK {
+                // The capped value is exact: its residual goes (the kick-drift's residual
+                // is the half kick's, which takes no cap).
+                lo.z = 0.0;
+            }
+        }
+        if stage.stage != STAGE_PREDICTOR {
+            residual[i] = lo;
         }
         if (stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK) && is_soil_phase(k) {
-            let k_new = erosion_step(k, rho, seep[i], params);
+            let k_new = erosion_step(k, rho, drho_seep[i].y, params);
             if k_new != k {
                 kind[i] = k_new;
                 k = k_new;

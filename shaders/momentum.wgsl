@@ -35,7 +35,8 @@
 // The acceleration: with the implicit drag (params.drag = 1) without the drag, into the
 // rates' acc_free, which drag.wgsl reads.
 @group(0) @binding(13) var<storage, read_write> acc_out: array<vec2<f32>>;
-@group(0) @binding(14) var<storage, read_write> seep_out: array<f32>;
+// (drho, seep): this pass writes seep (.y); drho (.x) is the density pass's.
+@group(0) @binding(14) var<storage, read_write> seep_out: array<vec2<f32>>;
 // Each water and soil-phase particle's total drag rate Lambda (physics::drag), else 0.
 @group(0) @binding(15) var<storage, read_write> drag_rate_out: array<f32>;
 // The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
@@ -251,7 +252,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
         }
     }
     // Darcy: i = d_i (v - v_s) / gamma_w; the drag sum is n (v - v_s) inside the soil.
-    seep_out[i] = drag.y / soil_drag_share(n_i, n_i, p) * (d_i / (p.rho0_w * p.gravity));
+    seep_out[i].y = drag.y / soil_drag_share(n_i, n_i, p) * (d_i / (p.rho0_w * p.gravity));
     let sc = d_i / rho_i;
     drag_rate_out[i] = rate * sc;
     let buoyancy = pore * (buoyancy_share(n_i, p) / rho_i);
@@ -282,7 +283,7 @@ fn momentum(
         a = fence2(fence2(soil_acc(i)) + gvec) + load;
     }
     if !is_soil_phase(ki) {
-        seep_out[i] = 0.0;
+        seep_out[i].y = 0.0;
     }
     if ki != KIND_WATER && !is_soil_phase(ki) {
         drag_rate_out[i] = 0.0;

@@ -32,6 +32,12 @@ pub struct State {
     /// it (`physics::skeleton_porosity`). Equal to `rho` for water; not integrated for
     /// walls and held soil.
     pub rho_kin: Vec<f32>,
+    /// The rounding residuals of (x, y, rho, rho_kin) that the compensated sums of the
+    /// integration carry (Kahan 1965, `solver::compensated_add`): a particle's value is the
+    /// f32 field plus its residual, so that increments far below the field's spacing (a
+    /// slow consolidation: dt drho below half an ulp of rho = 1000) still accumulate. Zero
+    /// at creation and for walls, pile and held soil.
+    pub residual: Vec<[f32; 4]>,
 }
 
 impl State {
@@ -54,6 +60,7 @@ impl State {
         self.pos0.push(pos);
         self.vel_adv.push(Vec2::ZERO);
         self.rho_kin.push(rho);
+        self.residual.push([0.0; 4]);
     }
 
     /// Reorder every field so that new index k holds old particle `order[k]`.
@@ -68,6 +75,7 @@ impl State {
         reorder(&mut self.pos0, order);
         reorder(&mut self.vel_adv, order);
         reorder(&mut self.rho_kin, order);
+        reorder(&mut self.residual, order);
     }
 
     /// A copy in creation (id) order, for comparisons and output (the ids need not be

@@ -508,7 +508,7 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
     // (drho, dstress, acc) after one dispatch of the three passes through `gate`.
     let run = |gate: Option<&wgpu::Buffer>| {
         let rates = GpuRates::new(device, n);
-        for (b, len) in [(&rates.drho, 1), (&rates.dstress, 4), (&rates.acc, 2)] {
+        for (b, len) in [(&rates.drho_seep, 2), (&rates.dstress, 4), (&rates.acc, 2)] {
             queue.write_buffer(
                 b,
                 0,
@@ -530,7 +530,7 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
         }
         queue.submit([enc.finish()]);
         let mut rb = Readback::new(device, 16);
-        let drho: Vec<f32> = rb.read(device, queue, &rates.drho, n as usize);
+        let drho = rates.read_drho_seep(device, queue, &mut rb).0;
         let ds: Vec<[f32; 4]> = rb.read(device, queue, &rates.dstress, n as usize);
         let acc: Vec<[f32; 2]> = rb.read(device, queue, &rates.acc, n as usize);
         (drho, ds, acc)

@@ -143,7 +143,8 @@ fn indices(st: &State, pred: impl Fn(u32) -> bool) -> Vec<usize> {
 fn upload_rates(ctx: &GpuContext, r: &Rates) -> GpuRates {
     let g = GpuRates::new(&ctx.device, r.drho.len() as u32);
     let q = &ctx.queue;
-    q.write_buffer(&g.drho, 0, bytemuck::cast_slice(&r.drho));
+    let ds: Vec<[f32; 2]> = r.drho.iter().zip(&r.seep).map(|(&d, &s)| [d, s]).collect();
+    q.write_buffer(&g.drho_seep, 0, bytemuck::cast_slice(&ds));
     q.write_buffer(&g.grad_v, 0, bytemuck::cast_slice(&r.grad_v));
     q.write_buffer(&g.pore_p, 0, bytemuck::cast_slice(&r.pore_p));
     q.write_buffer(&g.dstress, 0, bytemuck::cast_slice(&r.dstress));
@@ -168,7 +169,51 @@ fn read_state(ctx: &GpuContext, rb: &mut Readback, g: &GpuParticles, like: &Stat
         kind: rb.read(d, q, &g.kind, n),
         id: like.id.clone(),
         pos0: like.pos0.clone(),
+        // One buffer outside the sets (`read_residual`).
+        residual: like.residual.clone(),
     }
+}
+
+fn read_residual(ctx: &GpuContext, rb: &mut Readback, b: &wgpu::Buffer, n: usize) -> Vec<[f32; 4]> {
+    rb.read(&ctx.device, &ctx.queue, b, n)
+}
+
+/// The compensated values field + residual (f64) of GPU and CPU agree within the rounding
+/// of the increment (a contracted multiply-add rounds it once less): |diff| <= 1e-6 |inc| +
+/// 2^-22 |residual|, inc the CPU's step from `st` to `cpu`. Where a cap acted both residuals
+/// are zero and the fields equal.
+#[allow(clippy::too_many_arguments)]
+fn check_compensated(
+    what: &str,
+    (g, gl): (&[f32], &[f32]),
+    (c, cl): (&[f32], &[f32]),
+    (s, sl): (&[f32], &[f32]),
+    idx: &[usize],
+) {
+    let (mut worst, mut wi) = (0.0f64, usize::MAX);
+    for &i in idx {
+        let (gv, cv) = (g[i] as f64 + gl[i] as f64, c[i] as f64 + cl[i] as f64);
+        let inc = cv - (s[i] as f64 + sl[i] as f64);
+        let bound = 1e-6 * inc.abs() + 2f64.powi(-22) * (cl[i] as f64).abs() + 1e-30;
+        let e = (gv - cv).abs() / bound;
+        if e.is_nan() || e > worst {
+            (worst, wi) = (e, i);
+        }
+    }
+    eprintln!(
+        "{what}: {} values, worst |diff| / bound = {worst:.3}",
+        idx.len()
+    );
+    assert!(
+        worst <= 1.0,
+        "{what}: index {wi}: GPU {} + {} CPU {} + {} (start {} + {})",
+        g[wi],
+        gl[wi],
+        c[wi],
+        cl[wi],
+        s[wi],
+        sl[wi]
+    );
 }
 
 /// kodaka2001 at dx = 5 mm (about 17k particles, every kind: some soil held as KIND_GRID).
@@ -204,6 +249,11 @@ fn disturb(p: &Params, st: &mut State, seed: u64) -> Rates {
         }
         st.pos[i] += Vec2::new(r.sym(), r.sym()) * (0.2 * p.dx);
         st.pressure[i] = 1e4 * r.sym();
+        // Residuals of the compensated sums: up to half an ulp of each field (junk for the
+        // kinds that do not move: they must stay as they are).
+        let ulp = |v: f32| (f32::from_bits(v.abs().to_bits() + 1) - v.abs()) * 0.5;
+        let fields = [st.pos[i].x, st.pos[i].y, st.rho[i], st.rho[i]];
+        st.residual[i] = fields.map(|v| ulp(v) * r.sym());
         let l = [r.sym(), r.sym(), r.sym(), r.sym()].map(|v| 5.0 * v);
         rates.grad_v[i] = l;
         rates.acc[i] = Vec2::new(r.sym(), r.sym()) * 30.0;
@@ -330,7 +380,8 @@ fn integrate_parity(
     let mut c = Clock::new(p, phases(st));
     c.dt = dt;
     let clock = c.buffer(device);
-    let bg = pass.bind(device, stage, &clock, &start, &grates, &out);
+    let residual = storage_init(device, "residual", &st.residual);
+    let bg = pass.bind(device, stage, &clock, &start, &grates, &out, &residual);
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut cp = enc.begin_compute_pass(&Default::default());
@@ -340,6 +391,7 @@ fn integrate_parity(
     queue.submit([enc.finish()]);
     let mut rb = Readback::new(device, 16);
     let got = read_state(ctx, &mut rb, &out, st);
+    let got_res = read_residual(ctx, &mut rb, &residual, st.len());
     let gpu_ms = t.elapsed().as_secs_f64() * 1e3;
 
     let t = Instant::now();
@@ -511,6 +563,47 @@ fn integrate_parity(
     if stage == Stage::KickDrift && dt > 0.0 {
         keep_half(&mut half, r, dt);
     }
+    // The residuals: the predictor keeps none, the kick-drift the half kick's (with x^{n+1}'s),
+    // the corrector and the kick y^{n+1}'s; the kinds that do not move keep theirs.
+    let want = if stage == Stage::KickDrift {
+        &half
+    } else {
+        &cpu // the CPU's predictor keeps the start's residuals
+    };
+    let all: Vec<usize> = (0..st.len()).collect();
+    let keeps_all = dt == 0.0 || stage == Stage::Predictor;
+    let fixed_or_all = if keeps_all { &all } else { &fixed };
+    check_bits(
+        &format!("{label} residual kept"),
+        &got_res,
+        &st.residual,
+        fixed_or_all,
+    );
+    if dt > 0.0 {
+        let xs = |v: &[Vec2], k: usize| -> Vec<f32> { v.iter().map(|x| x[k]).collect() };
+        let fields = |s: &State, k: usize| match k {
+            0 | 1 => xs(&s.pos, k),
+            2 => s.rho.clone(),
+            _ => s.rho_kin.clone(),
+        };
+        // The kick-drift's own out fields are predictions: its residuals go with the half
+        // kick's fields (pos is the same x^{n+1} in both).
+        let with = if stage == Stage::KickDrift {
+            &got_start
+        } else {
+            &got
+        };
+        for k in 0..4 {
+            let (g, c, s0) = (fields(with, k), fields(want, k), fields(st, k));
+            check_compensated(
+                &format!("{label} compensated {}", ["x", "y", "rho", "rho_kin"][k]),
+                (&g, &comp(&got_res, k)),
+                (&c, &comp(&want.residual, k)),
+                (&s0, &comp(&st.residual, k)),
+                &moving,
+            );
+        }
+    }
     let all: Vec<usize> = (0..st.len()).collect();
     let changed = if stage == Stage::KickDrift && dt > 0.0 {
         &moving
@@ -635,6 +728,112 @@ fn integrate_matches_cpu() {
     }
     for stage in ALL_STAGES {
         integrate_parity(&ctx, &p, &st, &r, 0.0, stage, &format!("dt = 0 {stage:?}"));
+    }
+}
+
+/// Increments a sixth of an ulp (dt drho = 1e-5 on rho = 1000-2000, dt v = 1e-9 on x =
+/// 0.1-1 m) accumulate through the compensated sums on both backends and in both schemes:
+/// after N steps field + residual has moved by N increments, and the field itself too
+/// (without the residuals it would not move at all). A shader compiler that folded the
+/// residual away (llvmpipe reassociates unfenced sums) fails here.
+#[test]
+fn compensated_sums_accumulate_increments_below_half_an_ulp() {
+    for leapfrog in [false, true] {
+        accumulate_below_half_an_ulp(leapfrog);
+    }
+}
+
+fn accumulate_below_half_an_ulp(leapfrog: bool) {
+    let ctx = context();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let s = sim::setup(&kodaka(0.01));
+    let (p, mut st) = (s.params, s.state);
+    let n = st.len();
+    let (dt, steps) = (1e-4f32, 1000usize);
+    let mut r = Rates::new(n);
+    let moving: Vec<usize> = indices(&st, |k| k == KIND_WATER || k == KIND_SOIL);
+    for &i in &moving {
+        r.drho[i] = 0.1; // dt drho = 1e-5
+        if st.kind[i] == KIND_SOIL {
+            st.vel[i] = Vec2::new(1e-5, -1e-5); // dt v = 1e-9
+            st.vel_adv[i] = st.vel[i];
+        }
+    }
+    let inc_rho = (dt * 0.1) as f64;
+    let inc_x = (1e-5f32 * dt) as f64;
+    // GPU: the corrector ping-pongs between two sets; one residual buffer.
+    let integ = Integrate::new(device, WG_PARTICLES);
+    let sets = [
+        GpuParticles::upload(device, &p, &st),
+        GpuParticles::upload(device, &p, &st),
+    ];
+    let grates = upload_rates(&ctx, &r);
+    let mut c = Clock::new(&p, phases(&st));
+    c.dt = dt;
+    let clock = c.buffer(device);
+    let res = storage_init(device, "residual", &st.residual);
+    // The stages of one step, each from set k into set 1 - k (gpu::solver's schedule).
+    let stages: &[Stage] = if leapfrog {
+        &[Stage::KickDrift, Stage::Kick]
+    } else {
+        &[Stage::Corrector]
+    };
+    let bg: Vec<Vec<wgpu::BindGroup>> = (0..2)
+        .map(|k| {
+            let b = |s| integ.bind(device, s, &clock, &sets[k], &grates, &sets[1 - k], &res);
+            stages.iter().map(|&s| b(s)).collect()
+        })
+        .collect();
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut cp = enc.begin_compute_pass(&Default::default());
+        for k in 0..steps {
+            for g in &bg[k % 2] {
+                integ.encode(&mut cp, g, n as u32);
+            }
+        }
+    }
+    queue.submit([enc.finish()]);
+    let mut rb = Readback::new(device, 16);
+    let got = read_state(&ctx, &mut rb, &sets[steps % 2], &st);
+    let got_res = read_residual(&ctx, &mut rb, &res, n);
+    // CPU.
+    let (mut a, mut b) = (st.clone(), st.clone());
+    for _ in 0..steps {
+        if leapfrog {
+            integrate(&a, &r, dt, Stage::KickDrift, &p, &mut b);
+            keep_half(&mut a, &r, dt);
+            integrate(&a, &r, dt, Stage::Kick, &p, &mut b);
+        } else {
+            integrate(&a, &r, dt, Stage::Corrector, &p, &mut b);
+        }
+        std::mem::swap(&mut a, &mut b);
+    }
+    for (name, fin, lo) in [("GPU", &got, &got_res), ("CPU", &a, &a.residual)] {
+        let mut worst = 0.0f64;
+        for &i in &moving {
+            let drho = fin.rho[i] as f64 + lo[i][2] as f64 - st.rho[i] as f64;
+            worst = worst.max((drho / (steps as f64 * inc_rho) - 1.0).abs());
+            assert!(
+                fin.rho[i] > st.rho[i],
+                "{name}: particle {i}: rho did not move ({})",
+                fin.rho[i]
+            );
+            if st.kind[i] == KIND_SOIL {
+                let dx = fin.pos[i].x as f64 + lo[i][0] as f64 - st.pos[i].x as f64;
+                let dy = fin.pos[i].y as f64 + lo[i][1] as f64 - st.pos[i].y as f64;
+                worst = worst.max((dx / (steps as f64 * inc_x) - 1.0).abs());
+                worst = worst.max((-dy / (steps as f64 * inc_x) - 1.0).abs());
+            }
+        }
+        eprintln!(
+            "{name} (leapfrog {leapfrog}): {} particles, worst relative error {worst:.2e}",
+            moving.len()
+        );
+        assert!(
+            worst < 1e-3,
+            "{name}: the compensated sums lost {worst:e} of the increments"
+        );
     }
 }
 
@@ -1034,8 +1233,25 @@ fn integrate_reads_the_dt_that_choose_dt_wrote() {
     c.set_target(1.0);
     let clock = c.buffer(device);
     let bg_ts = ts.bind(device, &start, &grates, &clock);
-    let bg_pred = integ.bind(device, Stage::Predictor, &clock, &start, &grates, &half);
-    let bg_corr = integ.bind(device, Stage::Corrector, &clock, &start, &grates, &end);
+    let res = storage_init(device, "residual", &st.residual);
+    let bg_pred = integ.bind(
+        device,
+        Stage::Predictor,
+        &clock,
+        &start,
+        &grates,
+        &half,
+        &res,
+    );
+    let bg_corr = integ.bind(
+        device,
+        Stage::Corrector,
+        &clock,
+        &start,
+        &grates,
+        &end,
+        &res,
+    );
     let n = st.len() as u32;
     let run = || {
         let mut enc = device.create_command_encoder(&Default::default());

@@ -128,7 +128,7 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
     queue.submit([all(true, true)]);
     let mut rb = Readback::new(device, 16);
     let acc: Vec<Vec2> = rb.read(device, queue, &rates.acc, n as usize);
-    let seep: Vec<f32> = rb.read(device, queue, &rates.seep, n as usize);
+    let seep = rates.read_drho_seep(device, queue, &mut rb).1;
     let first_ms = t.elapsed().as_secs_f64() * 1e3;
 
     // Warm timings per call: grid + density, grid + density + momentum, momentum alone.

@@ -125,7 +125,9 @@ pub fn model(c: &Census, p: &Params) -> Cost {
             ),
             // clear, max_speed_accel (28 B per mobile particle), time_step.
             "time_step" => ([nm * 28.0, 0.0], 3, 0),
-            "integrate" => ([nm * 152.0 + other * 108.0, 0.0], 1, 0),
+            // A mobile particle also reads and writes its 16-B compensation residual (the
+            // predictor writes none: 16 B counted too many there).
+            "integrate" => ([nm * 184.0 + other * 108.0, 0.0], 1, 0),
             _ => ([0.0; 2], 0, 0),
         }
     };

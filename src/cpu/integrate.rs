@@ -11,14 +11,19 @@
 //! transport velocity from the stage's n and v_s (`solver::transport`), stored as `vel_adv`.
 //! After each stage the EOS gives the pressures (32, 35) and the soil stress is returned to
 //! the Mohr-Coulomb cap. The kinematic density `rho_kin` takes the same rate as rho and
-//! neither cap below (the porosity follows it, `physics::skeleton_porosity`). Walls, pile and held soil do not move
+//! neither cap below (the porosity follows it, `physics::skeleton_porosity`). x, rho and
+//! rho_kin are summed compensated (`solver::compensated`) with the residuals in
+//! `State::residual`: the predictor's and KickDrift's predicted values use them without
+//! keeping new ones; the corrector, KickDrift's position, `keep_half` and the Kick keep
+//! theirs. A cap that moves rho drops its residual (the capped value is exact). Walls, pile and held soil do not move
 //! and carry no state of their own (see momentum.rs: they mirror the particle they meet).
 
 use super::Rates;
 use crate::physics::{erosion_step, is_mobile, is_soil_phase, Params, KIND_SEDIMENT, KIND_SOIL};
 use crate::solver::transport::transport_velocity;
-use crate::solver::{eos_all, Stage};
+use crate::solver::{compensated_add, eos_all, Stage};
 use crate::state::State;
+use glam::Vec2;
 use rayon::prelude::*;
 
 /// Advance `out` from `n` (the state at the start of the step) with rates `r`.
@@ -31,8 +36,9 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
         .zip(out.rho.par_iter_mut())
         .zip(out.rho_kin.par_iter_mut())
         .zip(out.stress.par_iter_mut())
+        .zip(out.residual.par_iter_mut())
         .enumerate()
-        .for_each(|(i, (((((x, v), u), rho), rho_k), s))| {
+        .for_each(|(i, ((((((x, v), u), rho), rho_k), s), lo))| {
             let k = n.kind[i];
             if !is_mobile(k) {
                 return;
@@ -40,25 +46,42 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
             let a = r.acc[i];
             let ds = r.dstress[i];
             let sn = n.stress[i];
+            let ln = n.residual[i];
             // Water moves with its transport velocity (solver::transport), from this
             // stage's n and v_s; other kinds with their velocity.
             let t = r.transport[i];
             match stage {
                 Stage::Predictor => {
                     *v = n.vel[i] + a * half;
-                    *x = n.pos[i] + n.vel_adv[i] * half;
-                    *rho = n.rho[i] + half * r.drho[i];
-                    *rho_k = n.rho_kin[i] + half * r.drho[i];
+                    let dx = n.vel_adv[i] * half;
+                    *x = Vec2::new(
+                        compensated_add(n.pos[i].x, dx.x, ln[0]).0,
+                        compensated_add(n.pos[i].y, dx.y, ln[1]).0,
+                    );
+                    *rho = compensated_add(n.rho[i], half * r.drho[i], ln[2]).0;
+                    *rho_k = compensated_add(n.rho_kin[i], half * r.drho[i], ln[3]).0;
                     for c in 0..4 {
                         s[c] = sn[c] + half * ds[c];
                     }
                 }
                 Stage::Corrector | Stage::KickDrift => {
                     let v_half = n.vel[i] + a * half;
-                    *x = n.pos[i] + transport_velocity(v_half, t) * dt;
+                    let dx = transport_velocity(v_half, t) * dt;
+                    let (xx, lx) = compensated_add(n.pos[i].x, dx.x, ln[0]);
+                    let (xy, ly) = compensated_add(n.pos[i].y, dx.y, ln[1]);
+                    *x = Vec2::new(xx, xy);
                     *v = n.vel[i] + a * dt;
-                    *rho = n.rho[i] + dt * r.drho[i];
-                    *rho_k = n.rho_kin[i] + dt * r.drho[i];
+                    let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
+                    let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
+                    *rho = r1;
+                    *rho_k = k1;
+                    *lo = if stage == Stage::Corrector {
+                        [lx, ly, lr, lk]
+                    } else {
+                        // KickDrift's x is final; its rho is a prediction, whose residual
+                        // the Kick does not read (it finishes keep_half's).
+                        [lx, ly, ln[2], ln[3]]
+                    };
                     for c in 0..4 {
                         s[c] = sn[c] + dt * ds[c];
                     }
@@ -67,22 +90,34 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                     // From the half kick at x^{n+1}: the position stays.
                     *v = n.vel[i] + a * half;
                     *x = n.pos[i];
-                    *rho = n.rho[i] + half * r.drho[i];
-                    *rho_k = n.rho_kin[i] + half * r.drho[i];
+                    let (r1, lr) = compensated_add(n.rho[i], half * r.drho[i], ln[2]);
+                    let (k1, lk) = compensated_add(n.rho_kin[i], half * r.drho[i], ln[3]);
+                    *rho = r1;
+                    *rho_k = k1;
+                    *lo = [ln[0], ln[1], lr, lk];
                     for c in 0..4 {
                         s[c] = sn[c] + half * ds[c];
                     }
                 }
             }
             *u = transport_velocity(*v, t);
-            if k == KIND_SOIL {
+            let capped = if k == KIND_SOIL {
                 // Tension cut-off: soil expanded past the apex of the yield cone has cracked;
                 // it restarts from the apex density so that recompression loads it at once
                 // (the rate-form cut-off of Bui et al. 2008 written for the EOS of eq. 19).
-                *rho = rho.max(p.rho_apex_s);
+                rho.max(p.rho_apex_s)
             } else if k == KIND_SEDIMENT {
                 // Loose grains carry no tension at all.
-                *rho = rho.max(p.rho0_s);
+                rho.max(p.rho0_s)
+            } else {
+                *rho
+            };
+            if capped != *rho {
+                *rho = capped;
+                if matches!(stage, Stage::Corrector | Stage::Kick) {
+                    // The capped value is exact: its residual goes.
+                    lo[2] = 0.0;
+                }
             }
         });
     if stage == Stage::Corrector || stage == Stage::Kick {
@@ -113,19 +148,26 @@ pub fn keep_half(n: &mut State, r: &Rates, dt: f32) {
         .zip(n.rho.par_iter_mut())
         .zip(n.rho_kin.par_iter_mut())
         .zip(n.stress.par_iter_mut())
+        .zip(n.residual.par_iter_mut())
         .zip(n.kind.par_iter())
         .enumerate()
-        .for_each(|(i, ((((((x, v), u), rho), rho_k), s), &k))| {
+        .for_each(|(i, (((((((x, v), u), rho), rho_k), s), lo), &k))| {
             if !is_mobile(k) {
                 return;
             }
             let t = r.transport[i];
             let v_half = *v + r.acc[i] * half;
-            *x += transport_velocity(v_half, t) * dt;
+            let dx = transport_velocity(v_half, t) * dt;
+            let (xx, lx) = compensated_add(x.x, dx.x, lo[0]);
+            let (xy, ly) = compensated_add(x.y, dx.y, lo[1]);
+            *x = Vec2::new(xx, xy);
             *v = v_half;
             *u = transport_velocity(v_half, t);
-            *rho += half * r.drho[i];
-            *rho_k += half * r.drho[i];
+            let (r1, lr) = compensated_add(*rho, half * r.drho[i], lo[2]);
+            let (k1, lk) = compensated_add(*rho_k, half * r.drho[i], lo[3]);
+            *rho = r1;
+            *rho_k = k1;
+            *lo = [lx, ly, lr, lk];
             for (sc, dc) in s.iter_mut().zip(r.dstress[i]) {
                 *sc += half * dc;
             }

@@ -75,7 +75,10 @@ pub fn pack_densities(st: &State) -> Vec<[f32; 2]> {
 /// Rates of every particle (`cpu::Rates`), written by the gathers.
 pub struct GpuRates {
     pub n: u32,
-    pub drho: wgpu::Buffer,
+    /// (drho, seep) as vec2<f32>: the density rate (density pass, .x) and the upward local
+    /// hydraulic gradient on soil-phase particles (momentum pass, .y), in one record so that
+    /// the integrate pass, which reads both, stays within 16 storage bindings.
+    pub drho_seep: wgpu::Buffer,
     /// [dvx/dx, dvx/dy, dvy/dx, dvy/dy] as vec4<f32>.
     pub grad_v: wgpu::Buffer,
     pub pore_p: wgpu::Buffer,
@@ -86,8 +89,6 @@ pub struct GpuRates {
     pub dstress: wgpu::Buffer,
     /// Acceleration as vec2<f32> (momentum pass).
     pub acc: wgpu::Buffer,
-    /// Upward local hydraulic gradient on soil-phase particles as f32 (momentum pass).
-    pub seep: wgpu::Buffer,
     /// Total drag rate Lambda per particle as f32 (momentum pass; `physics::drag`).
     pub drag_rate: wgpu::Buffer,
     /// With the implicit drag: the acceleration without the drag as vec2<f32> (momentum
@@ -100,13 +101,12 @@ impl GpuRates {
         let n64 = n as u64;
         GpuRates {
             n,
-            drho: storage_buffer(device, "drho", n64 * 4),
+            drho_seep: storage_buffer(device, "drho_seep", n64 * 8),
             grad_v: storage_buffer(device, "grad_v", n64 * 16),
             pore_p: storage_buffer(device, "pore_p", n64 * 4),
             transport: storage_buffer(device, "transport", n64 * 16),
             dstress: storage_buffer(device, "dstress", n64 * 16),
             acc: storage_buffer(device, "acc", n64 * 8),
-            seep: storage_buffer(device, "seep", n64 * 4),
             drag_rate: storage_buffer(device, "drag_rate", n64 * 4),
             acc_free: storage_buffer(device, "acc_free", n64 * 8),
         }
@@ -122,9 +122,23 @@ impl GpuRates {
     ) -> (Vec<f32>, Vec<[f32; 4]>, Vec<f32>) {
         let n = self.n as usize;
         (
-            rb.read(device, queue, &self.drho, n),
+            self.read_drho_seep(device, queue, rb).0,
             rb.read(device, queue, &self.grad_v, n),
             rb.read(device, queue, &self.pore_p, n),
+        )
+    }
+
+    /// (drho, seep) read back, each as one f32 per particle.
+    pub fn read_drho_seep(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        rb: &mut Readback,
+    ) -> (Vec<f32>, Vec<f32>) {
+        let ds: Vec<[f32; 2]> = rb.read(device, queue, &self.drho_seep, self.n as usize);
+        (
+            ds.iter().map(|r| r[0]).collect(),
+            ds.iter().map(|r| r[1]).collect(),
         )
     }
 

@@ -7,7 +7,7 @@ use super::shader;
 use super::util::ParticlePass;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 kind, 6 start, 7 cand
-/// (read); 8 drho, 9 grad_v, 10 pore_p, 11 transport (write); 12 the gate
+/// (read); 8 drho (.x of `drho_seep`), 9 grad_v, 10 pore_p, 11 transport (write); 12 the gate
 /// (`util::ParticlePass`). `vel` holds (v, u).
 pub struct DensityStrainRate {
     pub pass: ParticlePass,
@@ -39,7 +39,7 @@ impl DensityStrainRate {
                 &st.kind,
                 &grid.start,
                 &grid.cand,
-                &out.drho,
+                &out.drho_seep,
                 &out.grad_v,
                 &out.pore_p,
                 &out.transport,

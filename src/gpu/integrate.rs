@@ -36,9 +36,10 @@ fn stage_index(stage: Stage) -> usize {
 
 /// Bindings: 0 params, 1 stage, 2 clock (uniforms); start 3 pos, 4 vel, 5 rho, 6 pressure,
 /// 7 stress (read; pos, vel, rho and stress written by KickDrift: the half kick), 8 kind
-/// (read and written: the erosion law); rates 9 drho, 10 dstress,
-/// 11 acc, 17 seep, 18 transport (read); out 12 pos, 13 vel, 14 rho, 15 pressure, 16 stress
-/// (write). 16 storage buffers.
+/// (read and written: the erosion law); rates 9 (drho, seep), 10 dstress, 11 acc, 18
+/// transport (read); out 12 pos, 13 vel, 14 rho, 15 pressure, 16 stress (write); 17 the
+/// residuals of the compensated sums (`state::State::residual`; one buffer for both sets,
+/// read and written). 16 storage buffers.
 pub struct Integrate {
     pub wg: u32,
     pub layout: wgpu::BindGroupLayout,
@@ -62,7 +63,7 @@ impl Integrate {
         entries.push(storage_entry(8, false));
         entries.extend((9..=11).map(|b| storage_entry(b, true)));
         entries.extend((12..=16).map(|b| storage_entry(b, false)));
-        entries.push(storage_entry(17, true));
+        entries.push(storage_entry(17, false));
         entries.push(storage_entry(18, true));
         let (layout, pipeline) = compute_pipeline(device, &module, "integrate", &entries);
         let stages = STAGES.map(|stage| {
@@ -78,7 +79,9 @@ impl Integrate {
     }
 
     /// One bind group per stage and ping-pong direction: `start` (y^n) and `rates` in,
-    /// `out` written; `clock` is the `Clock::buffer` that `TimeStep` advances.
+    /// `out` written; `clock` is the `Clock::buffer` that `TimeStep` advances; `residual`
+    /// the compensated sums' residuals (`GpuResidual`).
+    #[allow(clippy::too_many_arguments)]
     pub fn bind(
         &self,
         device: &wgpu::Device,
@@ -87,6 +90,7 @@ impl Integrate {
         start: &GpuParticles,
         rates: &GpuRates,
         out: &GpuParticles,
+        residual: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
         let stage_buf = &self.stages[stage_index(stage)];
         bind_group(
@@ -103,7 +107,7 @@ impl Integrate {
                 (6, &start.pressure),
                 (7, &start.stress),
                 (8, &start.kind),
-                (9, &rates.drho),
+                (9, &rates.drho_seep),
                 (10, &rates.dstress),
                 (11, &rates.acc),
                 (12, &out.pos),
@@ -111,7 +115,7 @@ impl Integrate {
                 (14, &out.rho),
                 (15, &out.pressure),
                 (16, &out.stress),
-                (17, &rates.seep),
+                (17, residual),
                 (18, &rates.transport),
             ],
         )

@@ -19,7 +19,7 @@ pub const STORAGE_BINDINGS: u32 = 15;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 stress, 6 kind, 7 start,
 /// 8 cand, 9 grad_v, 10 pore_p, 11 transport, 12 the drag's vel (read); 13 acc (acc_free
-/// with the implicit drag), 14 seep, 15 drag_rate (write); 16 the gate (`util::ParticlePass`).
+/// with the implicit drag), 14 seep (.y of `drho_seep`), 15 drag_rate (write); 16 the gate (`util::ParticlePass`).
 pub struct Momentum {
     pub pass: ParticlePass,
 }
@@ -63,7 +63,7 @@ impl Momentum {
                 } else {
                     &rates.acc
                 },
-                &rates.seep,
+                &rates.drho_seep,
                 &rates.drag_rate,
             ],
             gate,

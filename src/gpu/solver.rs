@@ -46,7 +46,7 @@ use super::momentum::Momentum;
 use super::shader::WG_PARTICLES;
 use super::stress::StressRate;
 use super::timestep::{Clock, TimeStep};
-use super::util::Readback;
+use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::{flow, InflowState};
 use crate::solver::{is_filter_step, leapfrog};
@@ -80,6 +80,8 @@ pub struct GpuSolver {
     sets: [GpuParticles; 2],
     grids: [GpuGrid; 2],
     rates: GpuRates,
+    /// The compensated sums' residuals (`State::residual`), one buffer for both sets.
+    residual: wgpu::Buffer,
     clock_buf: wgpu::Buffer,
     rate_groups: [RateGroups; 2],
     /// integrate bind groups [k][stage, in the order of `STAGES`]: start = set k, out =
@@ -148,15 +150,22 @@ impl GpuSolver {
         });
         let n = state.len() as u32;
         let rates = GpuRates::new(device, n);
+        let residual = storage_init(device, "residual", &state.residual);
         let clock = Clock::new(&params, phases(&state));
         let clock_buf = clock.buffer(device);
         let rate_groups =
             [0, 1].map(|k| RateGroups::new(device, &passes, &sets, &grids, &rates, &clock_buf, k));
         let integrate_groups = [0, 1].map(|k| {
             STAGES.map(|stage| {
-                passes
-                    .integrate
-                    .bind(device, stage, &clock_buf, &sets[k], &rates, &sets[1 - k])
+                passes.integrate.bind(
+                    device,
+                    stage,
+                    &clock_buf,
+                    &sets[k],
+                    &rates,
+                    &sets[1 - k],
+                    &residual,
+                )
             })
         });
         let inflow_groups = passes
@@ -189,6 +198,7 @@ impl GpuSolver {
             sets,
             grids,
             rates,
+            residual,
             clock_buf,
             rate_groups,
             integrate_groups,

@@ -7,7 +7,7 @@
 //! | 8 | magic `SEEPCKPT` |
 //! | 4 | format version (`VERSION`) |
 //! | 8 | body length L |
-//! | L | body: run spec (JSON), frame cursor (JSON), backend, time (f64 bits), step, particle arrays in solver order (pos, vel, rho, stress, pressure, kind, id, pos0, vel_adv, rho_kin), the backend's clock bytes, solver counters (u32), the integrator's carried rates (`solver::Carried`, empty for the predictor-corrector), the run loop's cursor |
+//! | L | body: run spec (JSON), frame cursor (JSON), backend, time (f64 bits), step, particle arrays in solver order (pos, vel, rho, stress, pressure, kind, id, pos0, vel_adv, rho_kin, residual; version 4 has no residual), the backend's clock bytes, solver counters (u32), the integrator's carried rates (`solver::Carried`, empty for the predictor-corrector), the run loop's cursor |
 //! | 4 | CRC-32 (crc32fast) of everything before it |
 //!
 //! Floating-point values are stored as their bits, so a restored run continues bit for bit.
@@ -20,7 +20,10 @@ use glam::Vec2;
 use std::path::{Path, PathBuf};
 
 pub const MAGIC: &[u8; 8] = b"SEEPCKPT";
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
+/// The oldest version read: 4 lacks the residuals of the compensated sums (read as zero,
+/// so a v4 run continues, no longer bit for bit with the binary that wrote it).
+pub const OLDEST_READ: u32 = 4;
 /// Checkpoints kept in a run folder (the newest ones).
 pub const KEEP: usize = 2;
 /// Default wall-clock interval between checkpoints, s (`run --checkpoint-every`).
@@ -143,6 +146,11 @@ impl<'a> R<'a> {
 
 impl Checkpoint {
     pub fn to_bytes(&self) -> Vec<u8> {
+        self.encode(VERSION)
+    }
+
+    /// The file in format `version` (`OLDEST_READ..=VERSION`; older than 5: no residuals).
+    fn encode(&self, version: u32) -> Vec<u8> {
         let s = &self.solver;
         let st = &s.state;
         let mut w = W(Vec::new());
@@ -162,6 +170,9 @@ impl Checkpoint {
         w.pod::<Vec2>(&st.pos0);
         w.pod::<Vec2>(&st.vel_adv);
         w.pod(&st.rho_kin);
+        if version >= 5 {
+            w.pod::<[f32; 4]>(&st.residual);
+        }
         w.bytes(&s.clock);
         w.pod(&s.counters);
         w.bytes(&s.carried);
@@ -175,7 +186,7 @@ impl Checkpoint {
         let body = w.0;
         let mut out = Vec::with_capacity(body.len() + 24);
         out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&version.to_le_bytes());
         out.extend_from_slice(&(body.len() as u64).to_le_bytes());
         out.extend_from_slice(&body);
         let crc = crc32fast::hash(&out);
@@ -192,9 +203,10 @@ impl Checkpoint {
             return Err("not a seepsph checkpoint (bad magic)".into());
         }
         let version = u32::from_le_bytes(b[8..12].try_into().unwrap());
-        if version != VERSION {
+        if !(OLDEST_READ..=VERSION).contains(&version) {
             return Err(format!(
-                "checkpoint format version {version}, this seepsph reads {VERSION}"
+                "checkpoint format version {version}, this seepsph reads {OLDEST_READ} to \
+                 {VERSION}"
             ));
         }
         let len = u64::from_le_bytes(b[12..20].try_into().unwrap());
@@ -233,6 +245,11 @@ impl Checkpoint {
             pos0: r.pod(n)?,
             vel_adv: r.pod(n)?,
             rho_kin: r.pod(n)?,
+            residual: if version >= 5 {
+                r.pod(n)?
+            } else {
+                vec![[0.0; 4]; n]
+            },
         };
         let clock = r.bytes()?.to_vec();
         let cb = r.bytes()?;
@@ -344,3 +361,7 @@ pub fn newest_valid(dir: &Path) -> Result<(PathBuf, Checkpoint, Vec<String>), Ch
         reasons: warnings.join("; "),
     })
 }
+
+#[cfg(test)]
+#[path = "checkpoint_tests.rs"]
+mod tests;

@@ -140,6 +140,8 @@ pub fn read_vtu(path: &Path) -> std::io::Result<(State, VtuMeta)> {
         rho_kin: get("kinematic_density", 1)
             .or_else(|_| get("density", 1))?
             .clone(),
+        // Not written: a state read back is for looking at, not for continuing exactly.
+        residual: vec![[0.0; 4]; n],
     };
     Ok((st, meta))
 }

@@ -3,6 +3,7 @@
 //! counters, the stages and passes of a step, and the grid's layout. `cpu` and `gpu` each
 //! implement `Solver` on top of this and never import each other.
 
+pub mod compensated;
 pub mod eos;
 pub mod error;
 pub mod flow;
@@ -11,6 +12,7 @@ pub mod limits;
 pub mod schedule;
 pub mod transport;
 
+pub use compensated::compensated_add;
 pub use eos::eos_all;
 pub use error::StepError;
 pub use flow::InflowState;

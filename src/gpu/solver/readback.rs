@@ -163,6 +163,12 @@ impl GpuSolver {
         self.host.rho_kin = rr.iter().map(|r| r[1]).collect();
         self.host.pressure = self.read_field(|s| &s.pressure)?;
         self.host.stress = self.read_field(|s| &s.stress)?;
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        let n = self.n as usize;
+        match self.readback.try_read(device, queue, &self.residual, n) {
+            Ok(v) => self.host.residual = v,
+            Err(e) => self.fault_check(Some(e))?,
+        }
         // Kinds change only through the inflow/outflow and the erosion law.
         if self.passes.inflow.is_some() || self.params.erosion_gradient > 0.0 {
             let kind = self.read_field(|s| &s.kind)?;
@@ -202,12 +208,16 @@ impl GpuSolver {
             q.write_buffer(&set.stress, 0, bytemuck::cast_slice(&state.stress));
             q.write_buffer(&set.kind, 0, bytemuck::cast_slice(&state.kind));
         }
+        q.write_buffer(&self.residual, 0, bytemuck::cast_slice(&state.residual));
         self.rates_ready = !carried.is_empty();
         if self.rates_ready {
             let c = Carried::from_bytes(carried, state.len())?;
             let r = &self.rates;
             q.write_buffer(&r.acc, 0, bytemuck::cast_slice(&c.acc));
-            q.write_buffer(&r.drho, 0, bytemuck::cast_slice(&c.drho));
+            // The seepage gradient (.y) is not carried: the kick reads the one its own
+            // evaluation writes.
+            let ds: Vec<[f32; 2]> = c.drho.iter().map(|&d| [d, 0.0]).collect();
+            q.write_buffer(&r.drho_seep, 0, bytemuck::cast_slice(&ds));
             q.write_buffer(&r.dstress, 0, bytemuck::cast_slice(&c.dstress));
             q.write_buffer(&r.transport, 0, bytemuck::cast_slice(&c.transport));
         }
@@ -243,7 +253,10 @@ impl GpuSolver {
         let rb = &mut self.readback;
         let parts = [
             read(rb, &r.acc, 8),
-            read(rb, &r.drho, 4),
+            read(rb, &r.drho_seep, 8).map(|b| {
+                // drho: the .x of each (drho, seep) record.
+                b.chunks_exact(8).flat_map(|r| r[..4].to_vec()).collect()
+            }),
             read(rb, &r.dstress, 16),
             read(rb, &r.transport, 16),
         ];
