@@ -32,16 +32,18 @@
 @group(0) @binding(11) var<storage, read> transport: array<vec4<f32>>;
 // (v, u) of the velocities the drag acts on (see above).
 @group(0) @binding(12) var<storage, read> vel_drag: array<vec4<f32>>;
+// The initial positions, by which the surface load finds its rows (physics::load_acceleration).
+@group(0) @binding(13) var<storage, read> pos0: array<vec2<f32>>;
 // The acceleration: with the implicit drag (params.drag = 1) without the drag, into the
 // rates' acc_free, which drag.wgsl reads.
-@group(0) @binding(13) var<storage, read_write> acc_out: array<vec2<f32>>;
+@group(0) @binding(14) var<storage, read_write> acc_out: array<vec2<f32>>;
 // (drho, seep): this pass writes seep (.y); drho (.x) is the density pass's.
-@group(0) @binding(14) var<storage, read_write> seep_out: array<vec2<f32>>;
+@group(0) @binding(15) var<storage, read_write> seep_out: array<vec2<f32>>;
 // Each water and soil-phase particle's total drag rate Lambda (physics::drag), else 0.
-@group(0) @binding(15) var<storage, read_write> drag_rate_out: array<f32>;
+@group(0) @binding(16) var<storage, read_write> drag_rate_out: array<f32>;
 // The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
 // writes nothing, so the rates the leapfrog carries stay.
-@group(0) @binding(16) var<uniform> gate: Clock;
+@group(0) @binding(17) var<uniform> gate: Clock;
 
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
@@ -278,8 +280,8 @@ fn momentum(
     if ki == KIND_WATER {
         a = fence2(water_acc(i)) + gvec;
     } else if is_soil_phase(ki) {
-        // The surface load on the soil's top row (physics::load_acceleration).
-        let load = vec2<f32>(0.0, -load_acceleration(ki, pos[i], params));
+        // The surface load on the soil's top rows (physics::load_acceleration).
+        let load = vec2<f32>(0.0, -load_acceleration(ki, pos0[i], params));
         a = fence2(fence2(soil_acc(i)) + gvec) + load;
     }
     if !is_soil_phase(ki) {

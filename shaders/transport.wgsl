@@ -71,10 +71,12 @@ fn buoyancy_share(n: f32, p: Params) -> f32 {
     return 1.0 - n;
 }
 
-// The surface load's acceleration (physics::load_acceleration).
-fn load_acceleration(k: u32, x: vec2<f32>, p: Params) -> f32 {
-    if p.load_acc > 0.0 && k == KIND_SOIL && x.y >= p.load_y0 && x.x >= p.load_x0 && x.x < p.load_x1 {
-        return p.load_acc;
+// The surface load's acceleration on a soil particle placed at x0 (physics::load_acceleration):
+// load_acc W(d), d = load_y0 - x0.y its initial depth, under the loaded span.
+fn load_acceleration(k: u32, x0: vec2<f32>, p: Params) -> f32 {
+    let d = p.load_y0 - x0.y;
+    if p.load_acc > 0.0 && k == KIND_SOIL && d > 0.0 && x0.x >= p.load_x0 && x0.x < p.load_x1 {
+        return p.load_acc * wendland_w(d * d, p);
     }
     return 0.0;
 }

@@ -396,13 +396,21 @@ fn momentum_matches_cpu_on_kodaka() {
     let mut kc = p;
     kc.permeability_law = seepsph::physics::PERMEABILITY_KOZENY_CARMAN;
     momentum_parity(&ctx, &kc, &st, "kodaka disturbed, Kozeny-Carman");
-    // A surface load on the soil above y = 0.14 m in x < 0.5 m (case::load).
+    // A surface load on the soil placed within 2h below y = 0.14 m in x < 0.5 m
+    // (case::load): found by the initial positions, which the disturbance did not move.
     let mut load = p;
     (load.load_acc, load.load_y0, load.load_x0, load.load_x1) = (7.5, 0.14, 0.0, 0.5);
     let loaded = (0..st.len())
+        .filter(|&i| seepsph::physics::load_acceleration(st.kind[i], st.pos0[i], &load) > 0.0)
+        .count();
+    let by_position = (0..st.len())
         .filter(|&i| seepsph::physics::load_acceleration(st.kind[i], st.pos[i], &load) > 0.0)
         .count();
     assert!(loaded > 10, "{loaded} loaded particles");
+    assert!(
+        (0..st.len()).any(|i| st.pos[i] != st.pos0[i]) && loaded != by_position,
+        "the disturbed state must tell pos0 from pos ({loaded} / {by_position} loaded)"
+    );
     momentum_parity(&ctx, &load, &st, "kodaka disturbed, loaded");
     // Free-slip tank walls (soil.walls): the walls mirror the soil's shear reversed.
     let mut fs = p;

@@ -810,8 +810,10 @@ fn piping_probes_count_the_soil_carried_under_the_pile() {
     assert!(sim::piping_summary(&fp, &[fr]).is_none());
 }
 
-/// `[load]` (case::load): the loaded particles are the soil's top row under the span and
-/// carry q times the span's width between them (force per unit depth), nothing else.
+/// `[load]` (case::load): the loaded particles are the soil's top rows (within the kernel's
+/// reach 2h of the surface) under the span, found by their initial positions, and carry q
+/// times the span's width between them (force per unit depth), the top row the most, each
+/// column the same; nothing else.
 #[test]
 fn a_surface_load_carries_q_over_its_span() {
     use seepsph::physics::{load_acceleration, KIND_SOIL};
@@ -827,18 +829,54 @@ fn a_surface_load_carries_q_over_its_span() {
         .map(|i| st.pos[i].y)
         .fold(f32::MIN, f32::max);
     let mut force = 0.0f64;
+    let mut by_row = std::collections::BTreeMap::<i32, (f64, usize)>::new();
     for i in 0..st.len() {
-        let a = load_acceleration(st.kind[i], st.pos[i], &p);
+        let a = load_acceleration(st.kind[i], st.pos0[i], &p);
         if a > 0.0 {
             assert_eq!(st.kind[i], KIND_SOIL);
-            assert!(
-                (st.pos[i].y - top).abs() < 1e-6,
-                "a loaded particle below the top row"
-            );
-            assert!(st.pos[i].x >= 0.05 && st.pos[i].x < 0.15);
+            let depth = top - st.pos0[i].y + 0.5 * p.dx;
+            assert!(depth < 2.0 * p.h, "a loaded particle {depth} m deep");
+            assert!(st.pos0[i].x >= 0.05 && st.pos0[i].x < 0.15);
             force += (a * p.mass_s) as f64;
+            let row = by_row.entry((depth / p.dx) as i32).or_default();
+            (row.0, row.1) = (row.0 + (a * p.mass_s) as f64, row.1 + 1);
         }
     }
+    // The rows' shares fall with depth; every column of the span carries the same.
+    let shares: Vec<f64> = by_row.values().map(|&(f, _)| f / (q * 0.1)).collect();
+    eprintln!("rows' shares of the load: {shares:?}");
+    assert!(
+        shares.len() >= 2 && shares.windows(2).all(|w| w[0] > w[1]),
+        "{shares:?}"
+    );
+    let columns: Vec<usize> = by_row.values().map(|&(_, n)| n).collect();
+    assert!(columns.iter().all(|&n| n == columns[0]), "{columns:?}");
+    // The momentum pass finds the load by the initial positions, not the current ones: the
+    // same positions with the loaded rows' pos0 moved up by 3h lose exactly their load.
+    let accel = |s: &State| {
+        let mut g = Grid::default();
+        g.build(&s.pos, &s.kind, &p);
+        let mut r = Rates::new(s.len());
+        seepsph::cpu::momentum::momentum(s, &s.vel, &g, &p, &mut r);
+        r.acc
+    };
+    let loaded: Vec<usize> = (0..st.len())
+        .filter(|&i| load_acceleration(st.kind[i], st.pos0[i], &p) > 0.0)
+        .collect();
+    let (base, mut relabelled) = (accel(st), st.clone());
+    for &i in &loaded {
+        relabelled.pos0[i].y += 3.0 * p.h;
+    }
+    let unloaded = accel(&relabelled);
+    for &i in &loaded {
+        let want = load_acceleration(st.kind[i], st.pos0[i], &p);
+        let got = unloaded[i].y - base[i].y;
+        assert!(
+            (got - want).abs() <= 1e-5 * want,
+            "particle {i}: {got} vs {want}"
+        );
+    }
+
     assert!(
         (force / (q * 0.1) - 1.0).abs() < 1e-4,
         "force {force} N/m, q W = {}",

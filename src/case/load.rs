@@ -1,18 +1,19 @@
 //! A surface load on the soil (`[load]`): its schema, its checks and the constants the
 //! solver takes from it. A pressure q applied at t = 0 to the top of the soil skeleton
 //! (the soil particles of the top lattice row, over x), as Terzaghi's consolidation test
-//! loads it (`validate consolidation`). Each loaded particle carries the force q dx (per
-//! unit depth) of its column of width dx: an acceleration q / (rho_s dx) in -y
-//! (`physics::Params::load_acc`, added by the momentum pass of both backends).
+//! loads it (`validate consolidation`). Each column of width dx carries the force q dx (per
+//! unit depth), spread over the rows within the kernel's reach 2h of the surface by the
+//! kernel's weight of their initial depth, W((r + 1/2) dx) / sum_r W((r + 1/2) dx): an
+//! acceleration load_acc W(d) in -y (`physics::load_acceleration`, added by the momentum
+//! pass of both backends). At h = 1.5 dx the top row takes 80.8 % of the load, the second
+//! 18.8 %, the third 0.4 %.
 //!
-//! The loaded particles are those at or above `load_y0` (half a spacing below the top row
-//! as placed) inside [load_x0, load_x1): found by position, so the top row stays loaded
-//! while it settles by less than dx/2 (`validate consolidation` checks its settlement
-//! against that).
+//! The loaded particles are found by their initial position (`State::pos0`) inside
+//! [load_x0, load_x1): the load stays on the rows it was put on however far they settle.
 
 use super::validation::{approx, num, positive};
 use super::{bad, CaseError, CaseFile};
-use crate::physics::{Params, KIND_SOIL};
+use crate::physics::{kernel::wendland_w, Params, KIND_SOIL};
 use crate::state::State;
 use serde::Deserialize;
 
@@ -61,8 +62,9 @@ pub(super) fn check(case: &CaseFile) -> Result<(), CaseError> {
     Ok(())
 }
 
-/// Fill the load's constants of `p` from the case and the particles as placed: the top row
-/// of the free soil over the span. No load, or no soil under the span: load_acc = 0.
+/// Fill the load's constants of `p` from the case and the particles as placed: the surface
+/// half a spacing above the top row of the free soil over the span, and load_acc = q /
+/// (rho_s dx sum_r W((r + 1/2) dx)). No load, or no soil under the span: load_acc = 0.
 pub fn apply(case: &CaseFile, st: &State, p: &mut Params) {
     let Some(l) = &case.load else {
         return;
@@ -74,8 +76,17 @@ pub fn apply(case: &CaseFile, st: &State, p: &mut Params) {
         .map(|i| st.pos[i].y)
         .fold(f32::NEG_INFINITY, f32::max);
     if top.is_finite() && p.rho0_s > 0.0 {
-        p.load_acc = (l.pressure / (p.rho0_s as f64 * p.dx as f64)) as f32;
-        p.load_y0 = top - 0.5 * p.dx;
+        // The rows' weights, with the same f32 kernel the solver evaluates.
+        let mut weights = 0.0f64;
+        for r in 0.. {
+            let d = (r as f32 + 0.5) * p.dx;
+            if d >= 2.0 * p.h {
+                break;
+            }
+            weights += wendland_w(d * d, p) as f64;
+        }
+        p.load_acc = (l.pressure / (p.rho0_s as f64 * p.dx as f64 * weights)) as f32;
+        p.load_y0 = top + 0.5 * p.dx;
         p.load_x0 = x0;
         p.load_x1 = x1;
     }

@@ -276,7 +276,7 @@ pub fn momentum(st: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, r: &mut 
                 }
                 k if is_soil_phase(k) => {
                     let (a, l, s) = soil_acc(i, st, drag_vel, grid, p, r);
-                    let load = Vec2::new(0.0, -load_acceleration(k, st.pos[i], p));
+                    let load = Vec2::new(0.0, -load_acceleration(k, st.pos0[i], p));
                     (a + gvec + load, s, l)
                 }
                 _ => (Vec2::ZERO, 0.0, 0.0),

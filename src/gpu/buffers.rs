@@ -23,6 +23,10 @@ pub struct GpuParticles {
     /// Kinds change only at the start of a step (inflow/outflow), so the two ping-pong sets
     /// of the solver share one kind buffer (`share_kind`).
     pub kind: wgpu::Buffer,
+    /// Initial positions (`State::pos0`), by which the momentum pass finds the surface
+    /// load's rows; never written on the GPU (a particle the inflow adds has a stale one:
+    /// only soil is loaded). Shared by the two sets like `kind`.
+    pub pos0: wgpu::Buffer,
     /// The case's `Params::drag`: with the implicit drag the momentum pass writes
     /// `GpuRates::acc_free` and the drag pass `acc` (`gpu::drag`).
     pub drag: u32,
@@ -44,13 +48,15 @@ impl GpuParticles {
             pressure: storage_init(device, "pressure", &st.pressure),
             stress: storage_init(device, "stress", &st.stress),
             kind: storage_init(device, "kind", &st.kind),
+            pos0: storage_init(device, "pos0", &st.pos0),
             drag: p.drag,
         }
     }
 
-    /// Use `other`'s kind buffer from now on (the two sets of a solver).
+    /// Use `other`'s kind and pos0 buffers from now on (the two sets of a solver).
     pub fn share_kind(&mut self, other: &GpuParticles) {
         self.kind = other.kind.clone();
+        self.pos0 = other.pos0.clone();
     }
 }
 

@@ -14,12 +14,13 @@ use super::grid::GpuGrid;
 use super::shader;
 use super::util::ParticlePass;
 
-/// Storage buffers the momentum pass binds (twelve read, three written).
-pub const STORAGE_BINDINGS: u32 = 15;
+/// Storage buffers the momentum pass binds (thirteen read, three written).
+pub const STORAGE_BINDINGS: u32 = 16;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 stress, 6 kind, 7 start,
-/// 8 cand, 9 grad_v, 10 pore_p, 11 transport, 12 the drag's vel (read); 13 acc (acc_free
-/// with the implicit drag), 14 seep (.y of `drho_seep`), 15 drag_rate (write); 16 the gate (`util::ParticlePass`).
+/// 8 cand, 9 grad_v, 10 pore_p, 11 transport, 12 the drag's vel, 13 pos0 (the load's rows)
+/// (read); 14 acc (acc_free with the implicit drag), 15 seep (.y of `drho_seep`), 16
+/// drag_rate (write); 17 the gate (`util::ParticlePass`).
 pub struct Momentum {
     pub pass: ParticlePass,
 }
@@ -27,7 +28,7 @@ pub struct Momentum {
 impl Momentum {
     pub fn new(device: &wgpu::Device, wg: u32) -> Momentum {
         Momentum {
-            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 12, 3),
+            pass: ParticlePass::new(device, shader::MOMENTUM, "momentum", wg, 13, 3),
         }
     }
 
@@ -58,6 +59,7 @@ impl Momentum {
                 &rates.pore_p,
                 &rates.transport,
                 &drag.unwrap_or(st).vel,
+                &st.pos0,
                 if implicit_drag(st) {
                     &rates.acc_free
                 } else {

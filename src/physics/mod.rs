@@ -143,8 +143,9 @@ pub struct Params {
     pub rho_contact_s: f32,
     /// Steps between soil filters (cpu::filter, a linear MLS fit of density and stress), 0 = off.
     pub filter_every: u32,
-    // Surface load (`case::load`): soil particles at or above load_y0 with x in
-    // [load_x0, load_x1) are accelerated by load_acc = q / (rho_s dx) in -y (0 = no load).
+    // Surface load (`case::load`): soil particles placed with x in [load_x0, load_x1) within
+    // 2h below load_y0 (the soil's surface as placed) are accelerated in -y by load_acc W(d),
+    // d their initial depth (0 = no load); `load_acceleration`.
     pub load_acc: f32,
     pub load_y0: f32,
     pub load_x0: f32,
@@ -158,13 +159,17 @@ pub struct Params {
     pub drag: u32,
 }
 
-/// The surface load's acceleration on a particle of kind k at x (`case::load`): the soil's
-/// top row under the loaded span.
+/// The surface load's acceleration on a soil particle placed at x0 (its initial position,
+/// `State::pos0`; `case::load`): load_acc W(d), d = load_y0 - x0.y its depth below the
+/// surface as placed, under the loaded span. The traction spread over the kernel's depth as
+/// a body force, the rows' shares summing to one (`case::load::apply`): on the top row alone
+/// it drove an odd-even mode of the rows below. By initial depth, so that the load moves
+/// with the rows it was put on however far they settle.
 #[inline]
-pub fn load_acceleration(k: u32, x: glam::Vec2, p: &Params) -> f32 {
-    if p.load_acc > 0.0 && k == KIND_SOIL && x.y >= p.load_y0 && x.x >= p.load_x0 && x.x < p.load_x1
-    {
-        p.load_acc
+pub fn load_acceleration(k: u32, x0: glam::Vec2, p: &Params) -> f32 {
+    let d = p.load_y0 - x0.y;
+    if p.load_acc > 0.0 && k == KIND_SOIL && d > 0.0 && x0.x >= p.load_x0 && x0.x < p.load_x1 {
+        p.load_acc * kernel::wendland_w(d * d, p)
     } else {
         0.0
     }

@@ -252,16 +252,6 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             "mm",
         ));
     }
-    // The load follows the top row by position (case::load): it must settle by < dx/2.
-    let last = raw.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
-    checks.push(Check::new(
-        "largest settlement of the loaded row / (dx/2)",
-        last / (0.5 * dx),
-        0.0,
-        ErrorKind::Norm,
-        Some(1.0),
-        "",
-    ));
     plot.legend_right = true;
     Ok(CaseOutcome {
         checks,

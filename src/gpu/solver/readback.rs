@@ -207,6 +207,7 @@ impl GpuSolver {
             q.write_buffer(&set.pressure, 0, bytemuck::cast_slice(&state.pressure));
             q.write_buffer(&set.stress, 0, bytemuck::cast_slice(&state.stress));
             q.write_buffer(&set.kind, 0, bytemuck::cast_slice(&state.kind));
+            q.write_buffer(&set.pos0, 0, bytemuck::cast_slice(&state.pos0));
         }
         q.write_buffer(&self.residual, 0, bytemuck::cast_slice(&state.residual));
         self.rates_ready = !carried.is_empty();
