@@ -114,7 +114,8 @@ pub fn model(c: &Census, p: &Params) -> Cost {
             // The leapfrog's evaluation binds the half kick's velocities apart (+16 B).
             "momentum" => {
                 let extra = if lf { 16.0 } else { 0.0 };
-                let own = nw * (68.0 + extra) + ns * (56.0 + extra) + other * 4.0 + n * 16.0;
+                // A soil particle also reads its pos0 (the surface load's rows): 8 B.
+                let own = nw * (68.0 + extra) + ns * (64.0 + extra) + other * 4.0 + n * 16.0;
                 ([own, scan + nb(&MOMENTUM_NB)], 1, 0)
             }
             // Every particle reads 16 B, writes 8; one with a drag rate its own fields.
