@@ -70,6 +70,10 @@ fn density_strain_rate(
     var soil_vel = vec2<f32>(0.0);
     var soil_solid = 0.0;
     var water_cover = 0.0;
+    // The soil's kernel-gradient correction (cpu::density): M and sum_j dv (x) grad W.
+    let correct = ki == KIND_SOIL && params.soil_gradient == SOIL_GRADIENT_CORRECTED;
+    var m = vec4<f32>(0.0);
+    var dvg = vec4<f32>(0.0);
 
     let cc = cell_coords(xi, params);
     let s2 = params.support * params.support;
@@ -109,9 +113,14 @@ fn density_strain_rate(
                 }
                 // The soil's volumes from its kinematic density (cpu::density).
                 let rj = rho[j];
-                var gv = g * (mass / select(rho_i, rj.x, same));
+                var vol = mass / select(rho_i, rj.x, same);
                 if !water {
-                    gv = g * (mass / select(rho_kin_i, rj.y, same));
+                    vol = mass / select(rho_kin_i, rj.y, same);
+                }
+                let gv = g * vol;
+                if correct {
+                    m = m - vec4<f32>(vol * d.x * g.x, vol * d.x * g.y, vol * d.y * g.x, vol * d.y * g.y);
+                    dvg = dvg + vec4<f32>(dv.x * g.x, dv.x * g.y, dv.y * g.x, dv.y * g.y);
                 }
                 l = l + vec4<f32>(dv.x * gv.x, dv.x * gv.y, dv.y * gv.x, dv.y * gv.y);
                 if same && water {
@@ -135,6 +144,17 @@ fn density_strain_rate(
         t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
     } else if w_sum > 0.0 {
         pore = pw_sum / w_sum;
+    }
+    if correct && gradient_correctable(m) {
+        // L M^-1, and eq. 13 on the corrected gradient (cpu::density).
+        let inv = gradient_correction(m);
+        l = vec4<f32>(
+            l.x * inv.x + l.y * inv.z,
+            l.x * inv.y + l.y * inv.w,
+            l.z * inv.x + l.w * inv.z,
+            l.z * inv.y + l.w * inv.w,
+        );
+        drho = -mass * (dvg.x * inv.x + dvg.y * inv.z + dvg.z * inv.y + dvg.w * inv.w);
     }
     drho_out[i].x = drho;
     grad_v_out[i] = l;

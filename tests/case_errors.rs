@@ -587,6 +587,13 @@ fn integers_are_accepted_where_floats_are_expected() {
         "\"carman\"",
         "must be \"constant\" or \"kozeny_carman\"",
     );
+    assert_valid(&set("soil.gradient", "\"corrected\""));
+    assert_bad(
+        &set("soil.gradient", "\"bonet_lok\""),
+        "soil.gradient",
+        "\"bonet_lok\"",
+        "must be \"corrected\" or \"plain\"",
+    );
     assert_valid(&set("soil.walls", "\"free_slip\""));
     assert_bad(
         &set("soil.walls", "\"slip\""),

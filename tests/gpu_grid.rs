@@ -483,6 +483,18 @@ fn density_matches_cpu_on_kodaka() {
         "free slip changed the strain rate of {changed} particles only"
     );
     density_parity(&ctx, &fs, &st, "kodaka disturbed, free-slip walls");
+    // The soil's kernel-gradient correction (soil.gradient = "corrected"): the surface rows'
+    // rates change, and the GPU's match the CPU's.
+    let mut kc = p;
+    kc.soil_gradient = seepsph::physics::SOIL_GRADIENT_CORRECTED;
+    let mut c = Rates::new(st.len());
+    density_strain_rate(&st, &g, &kc, &mut c);
+    let changed = (0..st.len()).filter(|&i| a.drho[i] != c.drho[i]).count();
+    assert!(
+        changed > 50,
+        "the correction changed {changed} density rates only"
+    );
+    density_parity(&ctx, &kc, &st, "kodaka disturbed, corrected soil gradient");
 }
 
 /// The rate passes bound with the clock as their gate write nothing when its dt is 0 (the

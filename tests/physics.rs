@@ -924,3 +924,78 @@ fn a_free_slip_wall_is_the_soil_particles_mirror_image() {
     );
     assert_eq!(soil_wall_shear_sign(KIND_PILE, &p), 1.0);
 }
+
+/// `soil.gradient = "corrected"` (physics::kernel::gradient_correction): under a linear
+/// velocity field the soil's velocity gradient and density rate are exact at the top row,
+/// where the plain kernel sums miss the neighbours above and give about half the normal
+/// compression; inside the column both agree with the field.
+#[test]
+fn the_corrected_soil_gradient_is_exact_at_the_free_surface() {
+    use seepsph::physics::{SOIL_GRADIENT_CORRECTED, SOIL_GRADIENT_PLAIN};
+    let text = std::fs::read_to_string("cases/consolidation.toml").unwrap();
+    let c = seepsph::case::parse(&text, "test").unwrap();
+    let s = sim::setup(&c);
+    let (mut p, mut st) = (s.params, s.state);
+    let rate = -1e-3f32; // v_y = rate (y - y0): uniform vertical compression
+    for i in 0..st.len() {
+        if st.kind[i] == KIND_SOIL {
+            st.vel[i] = Vec2::new(0.0, rate * st.pos[i].y);
+            st.vel_adv[i] = st.vel[i];
+        }
+    }
+    let soil: Vec<usize> = (0..st.len()).filter(|&i| st.kind[i] == KIND_SOIL).collect();
+    let top = soil.iter().map(|&i| st.pos[i].y).fold(f32::MIN, f32::max);
+    let (xmin, xmax) = soil.iter().fold((f32::MAX, f32::MIN), |(a, b), &i| {
+        (a.min(st.pos[i].x), b.max(st.pos[i].x))
+    });
+    // Away from the walls and the floor: 4h from each.
+    let away = |i: usize| st.pos[i].x > xmin + 4.0 * p.h && st.pos[i].x < xmax - 4.0 * p.h;
+    let top_row: Vec<usize> = soil
+        .iter()
+        .copied()
+        .filter(|&i| away(i) && st.pos[i].y > top - 0.5 * p.dx)
+        .collect();
+    let inside: Vec<usize> = soil
+        .iter()
+        .copied()
+        .filter(|&i| away(i) && st.pos[i].y < top - 4.0 * p.h && st.pos[i].y > 0.5 * top)
+        .collect();
+    assert!(top_row.len() > 5 && inside.len() > 20);
+    let mut g = Grid::default();
+    g.build(&st.pos, &st.kind, &p);
+    let rates = |p: &Params| {
+        let mut r = Rates::new(st.len());
+        seepsph::cpu::density::density_strain_rate(&st, &g, p, &mut r);
+        r
+    };
+    // Exact: drho = -rho_kin div v, dv_y/dy = rate.
+    let ratio = |r: &Rates, idx: &[usize]| -> (f32, f32) {
+        let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+        for &i in idx {
+            let want = -st.rho_kin[i] * rate;
+            for q in [r.drho[i] / want, r.grad_v[i][3] / rate] {
+                (lo, hi) = (lo.min(q), hi.max(q));
+            }
+        }
+        (lo, hi)
+    };
+    p.soil_gradient = SOIL_GRADIENT_CORRECTED;
+    let rc = rates(&p);
+    p.soil_gradient = SOIL_GRADIENT_PLAIN;
+    let rp = rates(&p);
+    let (top_c, in_c, top_p, in_p) = (
+        ratio(&rc, &top_row),
+        ratio(&rc, &inside),
+        ratio(&rp, &top_row),
+        ratio(&rp, &inside),
+    );
+    eprintln!("measured / exact: top row corrected {top_c:?}, plain {top_p:?}; inside corrected {in_c:?}, plain {in_p:?}");
+    for (what, (lo, hi), tol) in [
+        ("top corrected", top_c, 1e-3),
+        ("inside corrected", in_c, 1e-3),
+        ("inside plain", in_p, 1e-2),
+    ] {
+        assert!(lo > 1.0 - tol && hi < 1.0 + tol, "{what}: {lo}..{hi}");
+    }
+    assert!(top_p.1 < 0.7, "plain top row: {top_p:?}");
+}

@@ -6,7 +6,8 @@ use super::{BulkModulus, CaseFile};
 use crate::physics::{
     drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER, DRAG_EXPLICIT,
     DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, PERMEABILITY_CONSTANT,
-    PERMEABILITY_KOZENY_CARMAN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
+    PERMEABILITY_KOZENY_CARMAN, SOIL_GRADIENT_CORRECTED, SOIL_GRADIENT_PLAIN, SOIL_WALLS_FREE_SLIP,
+    SOIL_WALLS_NO_SLIP,
 };
 use bytemuck::Zeroable;
 
@@ -222,6 +223,11 @@ impl Params {
                 PERMEABILITY_KOZENY_CARMAN
             } else {
                 PERMEABILITY_CONSTANT
+            };
+            p.soil_gradient = if s.gradient == "corrected" {
+                SOIL_GRADIENT_CORRECTED
+            } else {
+                SOIL_GRADIENT_PLAIN
             };
             p.soil_walls = if s.walls == "free_slip" {
                 SOIL_WALLS_FREE_SLIP

@@ -162,6 +162,11 @@ pub struct Soil {
     /// or "free_slip" (the wall moves with the soil along it); see docs/model.md.
     #[serde(default = "default_soil_walls")]
     pub walls: String,
+    /// The soil's velocity gradient and density rate: "plain" (default, the paper's) or
+    /// "corrected" (the kernel gradient corrected by M^-1, exact for linear fields at the
+    /// free surface too; unstable in a collapsing column); see docs/model.md.
+    #[serde(default = "default_soil_gradient")]
+    pub gradient: String,
     /// Rectangles filled with soil; derived from `[sheet_pile_problem]` when the case has one.
     #[serde(default)]
     pub regions: Vec<Region>,
@@ -370,6 +375,10 @@ fn default_coupling() -> String {
 fn default_permeability_law() -> String {
     "constant".into()
 }
+fn default_soil_gradient() -> String {
+    "plain".into()
+}
+
 fn default_soil_walls() -> String {
     "no_slip".into()
 }

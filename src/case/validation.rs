@@ -267,6 +267,13 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
                 "must be \"constant\" or \"kozeny_carman\"",
             ));
         }
+        if s.gradient != "corrected" && s.gradient != "plain" {
+            return Err(bad(
+                "soil.gradient",
+                format!("\"{}\"", s.gradient),
+                "must be \"corrected\" or \"plain\"",
+            ));
+        }
         if s.walls != "no_slip" && s.walls != "free_slip" {
             return Err(bad(
                 "soil.walls",

@@ -10,6 +10,8 @@
 //!   `cpu::momentum`). Eqs. 23-24 as printed use
 //!   (v_i - v_j), which is the gradient with the wrong sign for grad_i W; we use the sign that
 //!   reproduces a linear velocity field (tested). Stored as [dvx/dx, dvx/dy, dvy/dx, dvy/dy].
+//! - With `soil.gradient = "corrected"` the free soil's L and density rate from the kernel
+//!   gradient corrected by M^-1 (`physics::kernel::gradient_correction`).
 //! - Pore pressure at a soil particle: the Shepard average of the pressure of the water
 //!   particles around it; the soil momentum takes the pore-pressure gradient in difference
 //!   form from it (zeroth-order consistent).
@@ -18,9 +20,10 @@
 //!   the soil particles' porosity (`physics::skeleton_porosity` of their `rho_kin`).
 
 use super::{particle_terms, Rates};
+use crate::physics::kernel::gradient_correction;
 use crate::physics::{
     is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
-    KIND_WATER,
+    KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::water_transport;
@@ -78,6 +81,10 @@ fn particle(
     let mut w_sum = 0.0f32;
     let (mut soil_cover, mut soil_vel, mut soil_solid) = (0.0f32, Vec2::ZERO, 0.0f32);
     let mut water_cover = 0.0f32;
+    // The soil's kernel-gradient correction (physics::kernel::gradient_correction): M, and
+    // the velocity differences against the bare gradient for the density rate.
+    let correct = ki == KIND_SOIL && p.soil_gradient == SOIL_GRADIENT_CORRECTED;
+    let (mut m, mut dvg) = ([0.0f32; 4], [0.0f32; 4]);
     grid.for_each_pair(i, &st.pos, |j, d, r2, w_ij, f_ij| {
         let kj = st.kind[j];
         let same = if water {
@@ -107,7 +114,18 @@ fn particle(
                 drho += delta_diffusion(rho_i, st.rho[j], terms[j][0], d, r2, f, p);
             }
             // V_j = m / rho_j (m / rho_kin for soil); walls mirror i's.
-            let gv = g * terms[if same { j } else { i }][0];
+            let vol = terms[if same { j } else { i }][0];
+            let gv = g * vol;
+            if correct {
+                m[0] -= vol * d.x * g.x;
+                m[1] -= vol * d.x * g.y;
+                m[2] -= vol * d.y * g.x;
+                m[3] -= vol * d.y * g.y;
+                dvg[0] += dv.x * g.x;
+                dvg[1] += dv.x * g.y;
+                dvg[2] += dv.y * g.x;
+                dvg[3] += dv.y * g.y;
+            }
             l[0] += dv.x * gv.x;
             l[1] += dv.x * gv.y;
             l[2] += dv.y * gv.x;
@@ -131,6 +149,17 @@ fn particle(
         return (drho, l, 0.0, t);
     }
     let pore = if w_sum > 0.0 { pw_sum / w_sum } else { 0.0 };
+    if let Some(inv) = correct.then(|| gradient_correction(m)).flatten() {
+        // L M^-1, and eq. 13 on the corrected gradient: -m sum_j dv . (M^-T grad W).
+        let l = [
+            l[0] * inv[0] + l[1] * inv[2],
+            l[0] * inv[1] + l[1] * inv[3],
+            l[2] * inv[0] + l[3] * inv[2],
+            l[2] * inv[1] + l[3] * inv[3],
+        ];
+        let tr = dvg[0] * inv[0] + dvg[1] * inv[2] + dvg[2] * inv[1] + dvg[3] * inv[3];
+        return (-mass * tr, l, pore, FREE);
+    }
     (drho, l, pore, FREE)
 }
 

@@ -157,6 +157,8 @@ pub struct Params {
     pub integrator: u32,
     /// `DRAG_EXPLICIT` or `DRAG_IMPLICIT` (`drag`).
     pub drag: u32,
+    /// `SOIL_GRADIENT_PLAIN` or `SOIL_GRADIENT_CORRECTED` (`kernel::gradient_correction`).
+    pub soil_gradient: u32,
 }
 
 /// The surface load's acceleration on a soil particle placed at x0 (its initial position,
@@ -188,6 +190,10 @@ pub const PERMEABILITY_KOZENY_CARMAN: u32 = 1;
 /// or only against motion into them (the velocity along them is the soil's own).
 pub const SOIL_WALLS_NO_SLIP: u32 = 0;
 pub const SOIL_WALLS_FREE_SLIP: u32 = 1;
+/// `Params::soil_gradient`: the soil's velocity gradient and density rate from the plain
+/// kernel gradient, or corrected by the particle's M⁻¹ (`kernel::gradient_correction`).
+pub const SOIL_GRADIENT_PLAIN: u32 = 0;
+pub const SOIL_GRADIENT_CORRECTED: u32 = 1;
 /// `Params::integrator`: two force evaluations per step (Monaghan 1989's predictor-corrector)
 /// or one (kick-drift-kick leapfrog), `solver::schedule`.
 pub const INTEGRATOR_PREDICTOR_CORRECTOR: u32 = 0;
