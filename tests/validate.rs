@@ -15,6 +15,7 @@ fn opts(out: PathBuf, root: PathBuf) -> Options {
         integrator: None,
         drag: None,
         cfl: None,
+        soil_gradient: None,
     }
 }
 

@@ -177,6 +177,10 @@ pub struct ValidateArgs {
     /// case files), e.g. to find the largest stable one (scripts/cfl_limit.sh).
     #[arg(long)]
     pub cfl: Option<f64>,
+    /// Run every case with soil with this soil gradient (`soil.gradient`; default: as in the
+    /// case files).
+    #[arg(long, value_parser = ["plain", "corrected"])]
+    pub soil_gradient: Option<String>,
 }
 
 /// `seepsph render`.

@@ -93,6 +93,7 @@ pub fn validate(a: ValidateArgs) -> ExitCode {
         integrator: a.integrator,
         drag: a.drag,
         cfl: a.cfl,
+        soil_gradient: a.soil_gradient,
     };
     match validate::run_cases(&a.names, &opts) {
         Ok(r) => {

@@ -64,7 +64,8 @@ impl Ctx<'_> {
         Ok(c)
     }
 
-    /// `--integrator`, `--drag` and `--cfl` on a loaded case (validated with it).
+    /// `--integrator`, `--drag`, `--cfl` and `--soil-gradient` on a loaded case (validated
+    /// with it).
     fn apply_overrides(&self, c: &mut CaseFile) {
         if let Some(i) = &self.opts.integrator {
             c.run.integrator = i.clone();
@@ -74,6 +75,9 @@ impl Ctx<'_> {
         }
         if let Some(cfl) = self.opts.cfl {
             c.run.cfl = cfl;
+        }
+        if let (Some(g), Some(s)) = (&self.opts.soil_gradient, c.soil.as_mut()) {
+            s.gradient = g.clone();
         }
     }
 

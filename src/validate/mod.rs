@@ -49,6 +49,8 @@ pub struct Options {
     pub drag: Option<String>,
     /// `--cfl`: every case's `run.cfl` set to this (None: as in the files).
     pub cfl: Option<f64>,
+    /// `--soil-gradient`: every case's `soil.gradient` set to this (None: as in the files).
+    pub soil_gradient: Option<String>,
 }
 
 type CaseFn = fn(&Ctx) -> Result<CaseOutcome, String>;
@@ -209,6 +211,10 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
             .clone()
             .unwrap_or_else(|| "as in the case files".into()),
         cfl: opts.cfl,
+        soil_gradient: opts
+            .soil_gradient
+            .clone()
+            .unwrap_or_else(|| "as in the case files".into()),
         backend: requested,
         seepsph_version: env!("CARGO_PKG_VERSION").into(),
         passed,

@@ -121,6 +121,8 @@ pub struct Report {
     pub drag: String,
     /// `--cfl`; null: as in the case files.
     pub cfl: Option<f64>,
+    /// `--soil-gradient`, or "as in the case files".
+    pub soil_gradient: String,
     pub backend: Backend,
     pub seepsph_version: String,
     pub cases: Vec<CaseReport>,
