@@ -1,7 +1,7 @@
 // Shared by every pass: prepended (by src/gpu/shader.rs) to each pass file before compilation.
 // The Params struct mirrors src/physics/mod.rs field for field (scalars only, 4-byte aligned,
 // so no implicit padding); tests/gpu_layout.rs checks size and offsets against the Rust struct.
-// Function names follow src/physics (kernel.rs, mod.rs) and src/cpu.
+// Function names follow src/physics (mod.rs) and src/cpu; the kernel is in kernel.wgsl.
 
 struct Params {
     h: f32,
@@ -77,6 +77,24 @@ struct Params {
 const DRAG_EXPLICIT: u32 = 0u;
 const DRAG_IMPLICIT: u32 = 1u;
 
+// Params::soil_gradient (physics::SOIL_GRADIENT_CORRECTED): density.wgsl corrects the free
+// soil's kernel gradient.
+const SOIL_GRADIENT_CORRECTED: u32 = 1u;
+
+// x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
+// and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
+// a*(b + c), on operations not marked exact (naga marks none); that rounds differently from
+// the CPU, and would fold a compensated sum's residual y - ((x + y) - x) to 0. A partial sum
+// passed through `fence` is added as written. n_particles < 2^31, so the OR sets no bit, but
+// the compiler cannot know it.
+fn fence(x: f32, p: Params) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) | (p.n_particles >> 31u));
+}
+
+fn fence2(x: vec2<f32>, p: Params) -> vec2<f32> {
+    return bitcast<vec2<f32>>(bitcast<vec2<u32>>(x) | vec2<u32>(p.n_particles >> 31u));
+}
+
 // Particle kinds (src/physics/mod.rs).
 const KIND_WATER: u32 = 0u;
 const KIND_SOIL: u32 = 1u;
@@ -117,48 +135,6 @@ fn is_mobile(kind: u32) -> bool {
 // What the water sees as porous soil (drag): free, eroded and held soil.
 fn is_porous(kind: u32) -> bool {
     return is_soil_phase(kind) || kind == KIND_GRID;
-}
-
-// Quintic Wendland kernel in 2D (eq. 5), W(r) for r^2 = r2; zero outside the support.
-fn wendland_w(r2: f32, p: Params) -> f32 {
-    let q = sqrt(r2) / p.h;
-    if q >= 2.0 {
-        return 0.0;
-    }
-    let t = 1.0 - 0.5 * q;
-    let t2 = t * t;
-    return p.alpha_d * t2 * t2 * (2.0 * q + 1.0);
-}
-
-// physics::kernel::GRADIENT_CORRECTION_MIN: M's smaller eigenvalue below which the soil's
-// gradient stays plain.
-const GRADIENT_CORRECTION_MIN: f32 = 0.25;
-const SOIL_GRADIENT_CORRECTED: u32 = 1u;
-
-// Whether M = -sum_j V_j (x_i - x_j) (x) grad_i W_ij ([xx, xy, yx, yy]) is inverted for the
-// kernel-gradient correction (physics::kernel::gradient_correction).
-fn gradient_correctable(m: vec4<f32>) -> bool {
-    let half_tr = 0.5 * (m.x + m.w);
-    let off = 0.5 * (m.y + m.z);
-    let half_diff = 0.5 * (m.x - m.w);
-    let lambda_min = half_tr - sqrt(half_diff * half_diff + off * off);
-    return lambda_min >= GRADIENT_CORRECTION_MIN;
-}
-
-// M^-1 ([xx, xy, yx, yy]) where gradient_correctable(m).
-fn gradient_correction(m: vec4<f32>) -> vec4<f32> {
-    let det = m.x * m.w - m.y * m.z;
-    return vec4<f32>(m.w / det, -m.y / det, -m.z / det, m.x / det);
-}
-
-// F with grad_i W_ij = F * (x_i - x_j): dW/dr / r = -5 alpha_d (1 - q/2)^3 / h^2.
-fn wendland_grad_factor(r2: f32, p: Params) -> f32 {
-    let q = sqrt(r2) / p.h;
-    if q >= 2.0 {
-        return 0.0;
-    }
-    let t = 1.0 - 0.5 * q;
-    return -5.0 * p.alpha_d * t * t * t / (p.h * p.h);
 }
 
 // Tait equation of state (16): P = B ((rho/rho0)^lambda - 1).

@@ -60,18 +60,12 @@ const STAGE_KICK: u32 = 3u;
 // [n, v_s.x, v_s.y, f] at water particles: water moves with its transport velocity.
 @group(0) @binding(18) var<storage, read> transport: array<vec4<f32>>;
 
-// x bit for bit, opaque to the shader compiler (as momentum.wgsl's fence): Mesa's llvmpipe
-// reassociates sums not marked exact: it would fold y - ((x + y) - x) to 0 and add
-// x + (inc + lo) in another order.
-fn fence(x: f32) -> f32 {
-    return bitcast<f32>(bitcast<u32>(x) | (params.n_particles >> 31u));
-}
-
-// x + inc with x's residual lo: (sum, its residual) (solver::compensated_add).
+// x + inc with x's residual lo: (sum, its residual) (solver::compensated_add), the sums
+// fenced (common.wgsl's fence).
 fn compensated_add(x: f32, inc: f32, lo: f32) -> vec2<f32> {
-    let y = fence(inc + lo);
-    let s = fence(x + y);
-    return vec2<f32>(s, y - fence(s - x));
+    let y = fence(inc + lo, params);
+    let s = fence(x + y, params);
+    return vec2<f32>(s, y - fence(s - x, params));
 }
 
 @compute @workgroup_size(WG_SIZE)

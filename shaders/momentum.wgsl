@@ -46,19 +46,6 @@
 @group(0) @binding(17) var<uniform> gate: Clock;
 
 
-// x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
-// and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
-// a*(b + c), on operations not marked exact (naga marks none); that rounds differently from
-// the CPU. A partial sum passed through `fence` is added as written. n_particles < 2^31, so
-// the OR sets no bit, but the compiler cannot know it.
-fn fence(x: f32) -> f32 {
-    return bitcast<f32>(bitcast<u32>(x) | (params.n_particles >> 31u));
-}
-
-fn fence2(x: vec2<f32>) -> vec2<f32> {
-    return bitcast<vec2<f32>>(bitcast<vec2<u32>>(x) | vec2<u32>(params.n_particles >> 31u));
-}
-
 // Monaghan artificial viscosity (eq. 28) of a pair: (-alpha c phi + beta phi^2) / rho_bar
 // when approaching (v_ij . x_ij < 0), else 0; phi = h v_ij . x_ij / (r^2 + 0.01 h^2)
 // (cpu::momentum::artificial_viscosity).
@@ -76,7 +63,7 @@ fn artificial_viscosity(
     }
     let phi = h * vr / (r2 + 0.01 * h * h);
     // Fenced: the two products must not share the factor phi.
-    let phi_b = fence(phi);
+    let phi_b = fence(phi, params);
     return (-alpha * c * phi + beta * phi_b * phi_b) / rho_bar;
 }
 
@@ -145,11 +132,11 @@ fn water_acc(i: u32) -> vec2<f32> {
                     p.beta_w,
                     p.h,
                 );
-                let iso = fence(p_i * ir2 + p_j * jr2) + pij;
+                let iso = fence(p_i * ir2 + p_j * jr2, params) + pij;
                 let txx = tau_i.x * ir2 + tau_j.x * jr2;
                 let tyy = tau_i.y * ir2 + tau_j.y * jr2;
                 let txy = tau_i.z * ir2 + tau_j.z * jr2;
-                a = a + p.mass_w * (fence2(vec2<f32>(txx * g.x + txy * g.y, txy * g.x + tyy * g.y)) - iso * g);
+                a = a + p.mass_w * (fence2(vec2<f32>(txx * g.x + txy * g.y, txy * g.x + tyy * g.y), params) - iso * g);
             } else if is_porous(kj) {
                 // eq. 25 with soil particle j's own n/k.
                 let rj = rho[j];
@@ -233,8 +220,8 @@ fn soil_acc(i: u32) -> vec2<f32> {
                     p.beta_s,
                     p.h,
                 );
-                let sxx = fence(sig_i.x * ir2 + sig_j.x * jr2) - pij;
-                let syy = fence(sig_i.y * ir2 + sig_j.y * jr2) - pij;
+                let sxx = fence(sig_i.x * ir2 + sig_j.x * jr2, params) - pij;
+                let syy = fence(sig_i.y * ir2 + sig_j.y * jr2, params) - pij;
                 let sxy = sig_i.z * ir2 + sig_j.z * jr2;
                 a = a + p.mass_s * vec2<f32>(sxx * g.x + sxy * g.y, sxy * g.x + syy * g.y);
             }
@@ -261,7 +248,7 @@ fn soil_acc(i: u32) -> vec2<f32> {
     if p.drag == DRAG_IMPLICIT {
         return a - buoyancy;
     }
-    return fence2(a + drag * sc) - buoyancy;
+    return fence2(a + drag * sc, params) - buoyancy;
 }
 
 @compute @workgroup_size(WG_SIZE)
@@ -278,11 +265,11 @@ fn momentum(
     let ki = kind[i];
     var a = vec2<f32>(0.0);
     if ki == KIND_WATER {
-        a = fence2(water_acc(i)) + gvec;
+        a = fence2(water_acc(i), params) + gvec;
     } else if is_soil_phase(ki) {
         // The surface load on the soil's top rows (physics::load_acceleration).
         let load = vec2<f32>(0.0, -load_acceleration(ki, pos0[i], params));
-        a = fence2(fence2(soil_acc(i)) + gvec) + load;
+        a = fence2(fence2(soil_acc(i), params) + gvec, params) + load;
     }
     if !is_soil_phase(ki) {
         seep_out[i].y = 0.0;

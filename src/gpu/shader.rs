@@ -1,10 +1,13 @@
-//! WGSL sources and their composition. `shaders/common.wgsl` (Params, kernel, EOS, kind
-//! predicates, cell coordinates) is prepended to every pass file, together with the
-//! workgroup size the Rust side dispatches with, so there is one copy of each definition.
+//! WGSL sources and their composition. `shaders/common.wgsl` (Params, EOS, kind predicates,
+//! cell coordinates, the fence), `shaders/kernel.wgsl` (the twin of `physics::kernel`) and
+//! `shaders/transport.wgsl` are prepended to every pass file, together with the workgroup
+//! size the Rust side dispatches with, so there is one copy of each definition.
 
 /// The shared module.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
-/// The water's transport (`solver::transport`), composed after `COMMON`.
+/// The kernel (`physics::kernel`), composed after `COMMON`.
+pub const KERNEL: &str = include_str!("../../shaders/kernel.wgsl");
+/// The water's transport (`solver::transport`), composed after `KERNEL`.
 pub const TRANSPORT: &str = include_str!("../../shaders/transport.wgsl");
 /// Pass 1 of the grid: cell of every particle, particles per cell (atomic<u32>).
 pub const HASH_COUNT: &str = include_str!("../../shaders/hash_count.wgsl");
@@ -37,10 +40,11 @@ pub const WG_PARTICLES: u32 = 128;
 /// Default workgroup size (= block length) of the scan.
 pub const WG_SCAN: u32 = 256;
 
-/// The source a pipeline compiles: `const WG_SIZE`, common.wgsl, transport.wgsl, then the pass.
+/// The source a pipeline compiles: `const WG_SIZE`, common.wgsl, kernel.wgsl, transport.wgsl,
+/// then the pass.
 pub fn compose(pass: &str, wg_size: u32) -> String {
     format!(
-        "const WG_SIZE: u32 = {wg_size}u;\n\n// ---- common.wgsl ----\n{COMMON}\n// ---- transport.wgsl ----\n{TRANSPORT}\n// ---- pass ----\n{pass}"
+        "const WG_SIZE: u32 = {wg_size}u;\n\n// ---- common.wgsl ----\n{COMMON}\n// ---- kernel.wgsl ----\n{KERNEL}\n// ---- transport.wgsl ----\n{TRANSPORT}\n// ---- pass ----\n{pass}"
     )
 }
 

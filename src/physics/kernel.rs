@@ -1,5 +1,7 @@
-//! Quintic Wendland kernel in 2D (eq. 5): W(q) = alpha_d (1 - q/2)^4 (2q + 1), 0 <= q <= 2,
-//! q = r/h, alpha_d = 7 / (4 pi h^2). The GPU's common.wgsl carries the same two functions.
+//! Quintic Wendland kernel in 2D (eq. 5), W(q) = alpha_d (1 - q/2)^4 (2q + 1), 0 <= q <= 2,
+//! q = r/h, alpha_d = 7 / (4 pi h^2), and the kernel-gradient correction. The GPU's
+//! kernel.wgsl carries the same functions (`wendland_block` is the CPU's batched form of
+//! `wendland_w`).
 
 use super::Params;
 
