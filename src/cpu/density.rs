@@ -20,7 +20,7 @@
 //!   the soil particles' porosity (`physics::skeleton_porosity` of their `rho_kin`).
 
 use super::{particle_terms, Rates};
-use crate::physics::kernel::gradient_correction;
+use crate::physics::kernel::{gradient_correctable, gradient_correction};
 use crate::physics::{
     is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
     KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
@@ -149,8 +149,9 @@ fn particle(
         return (drho, l, 0.0, t);
     }
     let pore = if w_sum > 0.0 { pw_sum / w_sum } else { 0.0 };
-    if let Some(inv) = correct.then(|| gradient_correction(m)).flatten() {
+    if correct && gradient_correctable(m) {
         // L M^-1, and eq. 13 on the corrected gradient: -m sum_j dv . (M^-T grad W).
+        let inv = gradient_correction(m);
         let l = [
             l[0] * inv[0] + l[1] * inv[2],
             l[0] * inv[1] + l[1] * inv[3],

@@ -21,7 +21,7 @@ pub struct GpuParticles {
     /// Deviatoric stress (sxx, syy, sxy, szz) as vec4<f32>.
     pub stress: wgpu::Buffer,
     /// Kinds change only at the start of a step (inflow/outflow), so the two ping-pong sets
-    /// of the solver share one kind buffer (`share_kind`).
+    /// of the solver share one kind buffer (`share_kind_and_pos0`).
     pub kind: wgpu::Buffer,
     /// Initial positions (`State::pos0`), by which the momentum pass finds the surface
     /// load's rows; never written on the GPU (a particle the inflow adds has a stale one:
@@ -54,7 +54,7 @@ impl GpuParticles {
     }
 
     /// Use `other`'s kind and pos0 buffers from now on (the two sets of a solver).
-    pub fn share_kind(&mut self, other: &GpuParticles) {
+    pub fn share_kind_and_pos0(&mut self, other: &GpuParticles) {
         self.kind = other.kind.clone();
         self.pos0 = other.pos0.clone();
     }

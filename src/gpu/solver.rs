@@ -143,7 +143,7 @@ impl GpuSolver {
             GpuParticles::upload(device, &params, &state),
         ];
         let (first, second) = sets.split_at_mut(1);
-        second[0].share_kind(&first[0]);
+        second[0].share_kind_and_pos0(&first[0]);
         let grids = [0, 1].map(|k| {
             let st = &sets[k];
             GpuGrid::new(device, &passes.grid, &params, &st.params, &st.pos, &st.kind)

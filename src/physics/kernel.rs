@@ -52,7 +52,7 @@ pub fn wendland_block<const N: usize>(
     }
 }
 
-/// The smallest eigenvalue of M below which `gradient_correction` leaves the gradient plain:
+/// The smallest eigenvalue of M below which `gradient_correctable` leaves the gradient plain:
 /// a particle with so few neighbours that the inverse would amplify their noise (a top row
 /// has 0.5 in the normal direction, a free corner 0.5 in both).
 pub const GRADIENT_CORRECTION_MIN: f32 = 0.25;
@@ -61,16 +61,19 @@ pub const GRADIENT_CORRECTION_MIN: f32 = 0.25;
 /// M = -sum_j V_j (x_i - x_j) (x) grad_i W_ij, [xx, xy, yx, yy], is I for a full support,
 /// and a linear velocity field v = A x gives the sums L = A M: L M^-1 is exact at the free
 /// surface too, where the missing neighbours make M's normal part 0.5 at the top row.
-/// Returns M^-1, or `None` where M's smaller eigenvalue is below `GRADIENT_CORRECTION_MIN`.
+/// This says whether M is inverted: its smaller eigenvalue at least `GRADIENT_CORRECTION_MIN`.
 #[inline]
-pub fn gradient_correction(m: [f32; 4]) -> Option<[f32; 4]> {
+pub fn gradient_correctable(m: [f32; 4]) -> bool {
     let half_tr = 0.5 * (m[0] + m[3]);
     let off = 0.5 * (m[1] + m[2]);
-    let det = m[0] * m[3] - m[1] * m[2];
     let half_diff = 0.5 * (m[0] - m[3]);
     let lambda_min = half_tr - (half_diff * half_diff + off * off).sqrt();
-    if lambda_min < GRADIENT_CORRECTION_MIN {
-        return None;
-    }
-    Some([m[3] / det, -m[1] / det, -m[2] / det, m[0] / det])
+    lambda_min >= GRADIENT_CORRECTION_MIN
+}
+
+/// M^-1 ([xx, xy, yx, yy]) where `gradient_correctable(m)`.
+#[inline]
+pub fn gradient_correction(m: [f32; 4]) -> [f32; 4] {
+    let det = m[0] * m[3] - m[1] * m[2];
+    [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det]
 }
