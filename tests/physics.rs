@@ -999,3 +999,47 @@ fn the_corrected_soil_gradient_is_exact_at_the_free_surface() {
     }
     assert!(top_p.1 < 0.7, "plain top row: {top_p:?}");
 }
+
+/// delta-SPH acts on free water only (`solver::transport::delta_share`): inside the soil it
+/// would diffuse the pore pressure like a second permeability delta h / (rho0 c0) (it made
+/// the consolidation column drain 1.4 times too fast at dx = 5 mm). Water at rest over and
+/// inside a block of soil with a density ripple in y: at rest the continuity term is zero,
+/// so what drho holds is the diffusion. Inside the soil it is gone exactly; above the soil's
+/// reach it is whole.
+#[test]
+fn delta_sph_diffuses_free_water_only() {
+    let mut p = base_params(1.5);
+    assert!(p.delta_w > 0.0);
+    p.gravity = 0.0;
+    let dx = p.dx;
+    let mut st = lattice(24, dx, KIND_SOIL, p.rho0_s);
+    for j in 0..32 {
+        for i in 0..24 {
+            let x = Vec2::new((i as f32 + 0.5) * dx, (j as f32 + 0.5) * dx);
+            let ripple = (std::f32::consts::TAU * x.y / (8.0 * dx)).sin();
+            st.push(x, KIND_WATER, p.rho0_w * (1.0 + 1e-3 * ripple), [0.0; 4]);
+        }
+    }
+    let r = rates_of(&mut st, &mut p);
+    let water = |j: usize| 24 * 24 + j * 24 + 12;
+    // Deep in the soil: c = 1 (n is the soil's), no diffusion.
+    let inside = water(8);
+    assert!((r.transport[inside][0] - p.porosity).abs() < 1e-6);
+    assert_eq!(r.drho[inside], 0.0, "diffusion inside the soil");
+    // Above the soil's reach the water is free and the ripple diffuses.
+    let free = water(28);
+    assert_eq!(r.transport[free], [1.0, 0.0, 0.0, 1.0]);
+    let one = 2.0 * p.delta_w * p.h * p.c_w * 1e-3 * p.rho0_w / (8.0 * dx);
+    assert!(
+        r.drho[free].abs() > 1e-3 * one,
+        "free water: drho {} (scale {one})",
+        r.drho[free]
+    );
+    // The same free particle without the soil: the same rate (no soil in its support).
+    let mut alone = State::default();
+    for i in 24 * 24..st.len() {
+        alone.push(st.pos[i], KIND_WATER, st.rho[i], [0.0; 4]);
+    }
+    let ra = rates_of(&mut alone, &mut p);
+    assert_eq!(ra.drho[28 * 24 + 12], r.drho[free]);
+}
