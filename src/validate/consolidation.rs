@@ -3,10 +3,16 @@
 //! its skeleton (`case::load`). Checked at T_v = c_v t / H² = 0.05, 0.2 and 0.5, c_v =
 //! k E_oed / γw from the case's own parameters (E_oed = K + 4G/3):
 //! - the excess pore pressure against depth, the mean over bins of H/10 of the water in the
-//!   interior columns (three spacings from each wall) less the same bin's mean at t = 0,
-//!   against the series: the largest difference ≤ 10 % of q;
-//! - the settlement, the mean sinking of the top row of soil in the interior columns, within
-//!   10 % of the series at each T_v.
+//!   middle half of the width, less the same bin's mean in an unloaded control run of the
+//!   same case at the same times, against the series: the largest difference ≤ 10 % of q;
+//! - the settlement, the mean sinking of the top row of soil in the middle half, less the
+//!   control's, within 10 % of the series at each T_v.
+//!
+//! Why a control run: the column placed by the case is not exactly the model's own
+//! equilibrium, and its pore pressure settles from the hydrostatic one it is placed with by
+//! 1–6 % of q, growing with depth, within the first periods and then holds (measured at dx
+//! = 5 mm, 2026-12-24); its creep under its own weight is slow but not zero. The difference
+//! of the two runs is what the load does, which is what Terzaghi's excess pore pressure is.
 //!
 //! The pore water is compressible: the water's storage in this model is 1/K_w (it stands for
 //! a volume of mixture, `solver::transport`), so the load goes to the water in the share
@@ -176,17 +182,25 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             case.run.t_end
         ));
     }
-    let p0 = pressure_bins(&crate::sim::setup(&case).state, h, x0, x1);
+    // The loaded run and its unloaded twin (the control), sampled at the same times.
+    let mut control = case.clone();
+    control.load = None;
     let mut raw: Vec<(Vec<f64>, f64)> = Vec::new();
     let (_res, _solver, info) = ctx.run_sampled(&case, FILE, "run", &times, &mut |_, st| {
         raw.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
     })?;
-    if raw.len() != times.len() {
-        return Err(format!(
-            "the run stopped before the last window ({} of {} samples)",
-            raw.len(),
-            times.len()
-        ));
+    let mut base: Vec<(Vec<f64>, f64)> = Vec::new();
+    let (_res, _solver, info_control) =
+        ctx.run_sampled(&control, FILE, "control", &times, &mut |_, st| {
+            base.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
+        })?;
+    for (what, got) in [("run", raw.len()), ("unloaded control run", base.len())] {
+        if got != times.len() {
+            return Err(format!(
+                "the {what} stopped before the last window ({got} of {} samples)",
+                times.len()
+            ));
+        }
     }
     let t_v_of = |t: f64| c_v * t / (h * h);
     let mut plot = Plot::new(
@@ -206,12 +220,13 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     checks[0].pass = Some(b >= MIN_B);
     for (k, &t_v) in TIME_FACTORS.iter().enumerate() {
         let w = &raw[k * WINDOW_SAMPLES..(k + 1) * WINDOW_SAMPLES];
+        let wc = &base[k * WINDOW_SAMPLES..(k + 1) * WINDOW_SAMPLES];
         let ts = &times[k * WINDOW_SAMPLES..(k + 1) * WINDOW_SAMPLES];
         let mut worst = 0.0f64;
         let mut pts = Vec::new();
-        for (j, &pz) in p0.iter().enumerate() {
+        for j in 0..BINS {
             let zr = (j as f64 + 0.5) / BINS as f64;
-            let u = (mean(w.iter().map(|r| r.0[j])) - pz) / q;
+            let u = (mean(w.iter().map(|r| r.0[j])) - mean(wc.iter().map(|r| r.0[j]))) / q;
             let u_ref = mean(ts.iter().map(|&t| excess_pressure(zr, t_v_of(t), b)));
             // An empty bin (NaN) makes the measure NaN: it fails.
             worst = if u.is_nan() {
@@ -245,7 +260,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         let s_ref = mean(ts.iter().map(|&t| settlement_ratio(zr0, t_v_of(t), b))) * s_inf;
         checks.push(Check::new(
             format!("settlement at T_v = {t_v} (s_∞ = {:.3} mm)", s_inf * 1e3),
-            mean(w.iter().map(|r| r.1)) * 1e3,
+            (mean(w.iter().map(|r| r.1)) - mean(wc.iter().map(|r| r.1))) * 1e3,
             s_ref * 1e3,
             ErrorKind::Relative,
             Some(TOLERANCE),
@@ -256,11 +271,12 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     Ok(CaseOutcome {
         checks,
         plot,
-        runs: vec![info],
+        runs: vec![info, info_control],
         notes: format!(
             "c_v = k E_oed / γw = {c_v:.4e} m²/s (E_oed = {e_oed:.1} Pa, K_w = {k_w:.4e} Pa); \
              T_v = 0.05, 0.2, 0.5 at t = {:.3}, {:.3}, {:.3} s; means over {WINDOW_PERIODS} \
-             periods of {period:.4} s ({WINDOW_SAMPLES} states) around each",
+             periods of {period:.4} s ({WINDOW_SAMPLES} states) around each, less the same \
+             means of the unloaded control run",
             centres[0], centres[1], centres[2]
         ),
     })
