@@ -1,8 +1,7 @@
 // Density rate, velocity gradient and pore pressure: one gather per particle, the same
 // computation and neighbour order as cpu::density::density_strain_rate (rows cy-1..cy+1,
 // each row's cells contiguous in `cand`, ascending particle index inside a cell).
-//   drho   = sum_j m (u_i - u_j) . grad_i W_ij (own phase and its walls) + delta-SPH (water,
-//            the share 1 - c outside the soil: solver::transport::delta_share),
+//   drho   = sum_j m (u_i - u_j) . grad_i W_ij (own phase and its walls) + delta-SPH (water),
 //            u the velocity the particles move with (vel.zw; for soil v = vel.xy)
 //   grad_v = sum_j V_j (v_j - v_i) (x) grad_i W_ij as [dvx/dx, dvx/dy, dvy/dx, dvy/dy]
 //   pore_p = Shepard average of the water pressure around a soil particle
@@ -71,8 +70,6 @@ fn density_strain_rate(
     var soil_vel = vec2<f32>(0.0);
     var soil_solid = 0.0;
     var water_cover = 0.0;
-    // The delta-SPH terms alone, whose soil-covered share goes after the loop.
-    var dd = 0.0;
     // The soil's kernel-gradient correction (cpu::density): M and sum_j dv (x) grad W.
     let correct = ki == KIND_SOIL && params.soil_gradient == SOIL_GRADIENT_CORRECTED;
     var m = vec4<f32>(0.0);
@@ -112,9 +109,7 @@ fn density_strain_rate(
                 }
                 drho = drho - mass * (du.x * g.x + du.y * g.y);
                 if same && water && params.delta_w > 0.0 {
-                    let dij = delta_diffusion(rho_i, rho[j].x, d, r2, f, params);
-                    drho = drho + dij;
-                    dd = dd + dij;
+                    drho = drho + delta_diffusion(rho_i, rho[j].x, d, r2, f, params);
                 }
                 // The soil's volumes from its kinematic density (cpu::density).
                 let rj = rho[j];
@@ -147,7 +142,6 @@ fn density_strain_rate(
     var t = vec4<f32>(1.0, 0.0, 0.0, 1.0);
     if water {
         t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
-        drho = drho - delta_share(cover_ratio(soil_cover, water_cover), dd);
     } else if w_sum > 0.0 {
         pore = pw_sum / w_sum;
     }

@@ -11,28 +11,10 @@ fn water_transport(soil_cover: f32, soil_vel: vec2<f32>, soil_solid: f32, water_
     if soil_cover <= 0.0 {
         return vec4<f32>(1.0, 0.0, 0.0, 1.0);
     }
-    let c = cover_ratio(soil_cover, water_cover);
+    let c = min(soil_cover / (water_cover * FULL_COVER), 1.0);
     let vs = soil_vel / soil_cover;
     let n_soil = 1.0 - soil_solid / soil_cover;
     return vec4<f32>(porosity_of_cover(c, n_soil), vs.x, vs.y, c / soil_cover / n_soil);
-}
-
-// The capped cover ratio c of a water particle, 0 where no soil is near
-// (solver::transport::cover_ratio).
-fn cover_ratio(soil_cover: f32, water_cover: f32) -> f32 {
-    if soil_cover <= 0.0 {
-        return 0.0;
-    }
-    return min(soil_cover / (water_cover * FULL_COVER), 1.0);
-}
-
-// The soil-covered share c dd of a water particle's delta-SPH sum, which its continuity
-// drops (solver::transport::delta_share); exactly 0 without soil near.
-fn delta_share(c: f32, dd: f32) -> f32 {
-    if c > 0.0 {
-        return c * dd;
-    }
-    return 0.0;
 }
 
 // n = 1 - (1 - n_soil) c for the capped cover ratio c: exactly the soil's inside it.

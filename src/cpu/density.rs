@@ -2,10 +2,8 @@
 //!
 //! - Continuity (eq. 13): D rho_i / Dt = sum_j m_j (u_i - u_j) . grad_i W_ij over the
 //!   particle's own phase and its walls (u = 0, mass of the particle's phase), plus the
-//!   delta-SPH diffusion between water particles in the share 1 - c of the water's support
-//!   outside the soil (`solver::transport::delta_share`: inside the soil it would act as a
-//!   second permeability); u is the velocity the particles move with (the transport
-//!   velocity for water, `solver::transport`; v for soil).
+//!   delta-SPH diffusion between water particles; u is the velocity the particles move with
+//!   (the transport velocity for water, `solver::transport`; v for soil).
 //! - Velocity gradient for the strain and rotation rates (eqs. 21-24) and the viscous stress
 //!   (eq. 15): grad v_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m_j / rho_j, over the
 //!   same neighbours (walls mirror the particle's volume; the soil's volumes are m/rho_kin,
@@ -28,7 +26,7 @@ use crate::physics::{
     KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
 };
 use crate::solver::grid::Grid;
-use crate::solver::transport::{cover_ratio, delta_share, water_transport};
+use crate::solver::transport::water_transport;
 use crate::state::State;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -83,8 +81,6 @@ fn particle(
     let mut w_sum = 0.0f32;
     let (mut soil_cover, mut soil_vel, mut soil_solid) = (0.0f32, Vec2::ZERO, 0.0f32);
     let mut water_cover = 0.0f32;
-    // The delta-SPH terms alone, whose soil-covered share goes after the loop.
-    let mut dd = 0.0f32;
     // The soil's kernel-gradient correction (physics::kernel::gradient_correction): M, and
     // the velocity differences against the bare gradient for the density rate.
     let correct = ki == KIND_SOIL && p.soil_gradient == SOIL_GRADIENT_CORRECTED;
@@ -115,9 +111,7 @@ fn particle(
             let du = if water { st.vel_adv[j] - ui } else { dv };
             drho -= mass * du.dot(g);
             if same && water && p.delta_w > 0.0 {
-                let dij = delta_diffusion(rho_i, st.rho[j], terms[j][0], d, r2, f, p);
-                drho += dij;
-                dd += dij;
+                drho += delta_diffusion(rho_i, st.rho[j], terms[j][0], d, r2, f, p);
             }
             // V_j = m / rho_j (m / rho_kin for soil); walls mirror i's.
             let vol = terms[if same { j } else { i }][0];
@@ -152,8 +146,7 @@ fn particle(
     });
     if water {
         let t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
-        let c = cover_ratio(soil_cover, water_cover);
-        return (drho - delta_share(c, dd), l, 0.0, t);
+        return (drho, l, 0.0, t);
     }
     let pore = if w_sum > 0.0 { pw_sum / w_sum } else { 0.0 };
     if correct && gradient_correctable(m) {

@@ -40,7 +40,7 @@ pub fn water_transport(
     if soil_cover <= 0.0 {
         return [1.0, 0.0, 0.0, 1.0];
     }
-    let c = cover_ratio(soil_cover, water_cover);
+    let c = (soil_cover / (water_cover * FULL_COVER)).min(1.0);
     let vs = soil_vel / soil_cover;
     let n_soil = 1.0 - soil_solid / soil_cover;
     [
@@ -49,31 +49,6 @@ pub fn water_transport(
         vs.y,
         c / soil_cover / n_soil,
     ]
-}
-
-/// The capped cover ratio c = min(Σ_soil dx² W / (FULL_COVER Σ_water V W), 1) of a water
-/// particle (0 where no soil is in its support): the share of its support inside the soil.
-/// The transport's porosity and the delta-SPH's share (`delta_share`) follow it.
-#[inline]
-pub fn cover_ratio(soil_cover: f32, water_cover: f32) -> f32 {
-    if soil_cover <= 0.0 {
-        return 0.0;
-    }
-    (soil_cover / (water_cover * FULL_COVER)).min(1.0)
-}
-
-/// The part of a water particle's delta-SPH diffusion sum `dd` that its continuity drops:
-/// the soil-covered share c dd (`cover_ratio`), so that the diffusion acts on free water
-/// only. Inside the soil it would diffuse the pore pressure like a second permeability
-/// delta h / (rho0 c0) beside Darcy's k / gamma_w, whatever k (docs/model.md "delta-SPH
-/// and the pore water"). Exactly 0 where no soil is near, so free water is unchanged.
-#[inline]
-pub fn delta_share(c: f32, dd: f32) -> f32 {
-    if c > 0.0 {
-        c * dd
-    } else {
-        0.0
-    }
 }
 
 /// n = 1 - (1 - n_soil) c for the capped cover ratio c: exactly the soil's inside it (c = 1).
