@@ -30,7 +30,8 @@
 //! (`WINDOW_SAMPLES` states each): the quasi-static part, which the theory gives.
 
 use super::plot::{Plot, Style};
-use super::{CaseOutcome, Check, Ctx, ErrorKind};
+use super::{CaseOutcome, Check, Ctx, ErrorKind, RunInfo};
+use crate::case::CaseFile;
 use crate::physics::{KIND_SOIL, KIND_WATER};
 use crate::state::State;
 
@@ -47,6 +48,9 @@ pub const BINS: usize = 10;
 pub const WINDOW_PERIODS: f64 = 4.0;
 /// States sampled in each window.
 pub const WINDOW_SAMPLES: usize = 41;
+
+/// One sampled state: the mean water pressure per depth bin and the top row's settlement.
+type Sample = (Vec<f64>, f64);
 
 /// The mean of some numbers (NaN if there are none or one is NaN).
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
@@ -182,26 +186,26 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
             case.run.t_end
         ));
     }
-    // The loaded run and its unloaded twin (the control), sampled at the same times.
-    let mut control = case.clone();
-    control.load = None;
-    let mut raw: Vec<(Vec<f64>, f64)> = Vec::new();
-    let (_res, _solver, info) = ctx.run_sampled(&case, FILE, "run", &times, &mut |_, st| {
-        raw.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
-    })?;
-    let mut base: Vec<(Vec<f64>, f64)> = Vec::new();
-    let (_res, _solver, info_control) =
-        ctx.run_sampled(&control, FILE, "control", &times, &mut |_, st| {
-            base.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
+    // The loaded run and its unloaded twin (the control), sampled at the same times: per
+    // state the pressure bins and the settlement.
+    let sampled = |c: &CaseFile, sub: &str| -> Result<(Vec<Sample>, RunInfo), String> {
+        let mut out = Vec::new();
+        let (_res, _solver, info) = ctx.run_sampled(c, FILE, sub, &times, &mut |_, st| {
+            out.push((pressure_bins(st, h, x0, x1), settlement(st, h, dx, x0, x1)));
         })?;
-    for (what, got) in [("run", raw.len()), ("unloaded control run", base.len())] {
-        if got != times.len() {
+        if out.len() != times.len() {
             return Err(format!(
-                "the {what} stopped before the last window ({got} of {} samples)",
+                "the {sub} run stopped before the last window ({} of {} samples)",
+                out.len(),
                 times.len()
             ));
         }
-    }
+        Ok((out, info))
+    };
+    let mut control = case.clone();
+    control.load = None;
+    let (raw, info) = sampled(&case, "run")?;
+    let (base, info_control) = sampled(&control, "control")?;
     let t_v_of = |t: f64| c_v * t / (h * h);
     let mut plot = Plot::new(
         &format!("Terzaghi consolidation, q = {q} Pa, B = {b:.3}, dx = {dx} m"),
