@@ -70,6 +70,8 @@ struct Params {
     drag: u32,
     // 0 plain, 1 corrected (physics::kernel::gradient_correction).
     soil_gradient: u32,
+    // 0 hydrostatic, 1 renormalised (density_gradient.wgsl; cpu::density::delta_diffusion).
+    delta_form: u32,
 }
 
 // Params::drag (physics::drag): with the implicit drag the momentum pass leaves the drag
@@ -80,6 +82,10 @@ const DRAG_IMPLICIT: u32 = 1u;
 // Params::soil_gradient (physics::SOIL_GRADIENT_CORRECTED): density.wgsl corrects the free
 // soil's kernel gradient.
 const SOIL_GRADIENT_CORRECTED: u32 = 1u;
+
+// Params::delta_form (physics::DELTA_RENORMALISED): density.wgsl diffuses the water's density
+// about the linear profile of density_gradient.wgsl's gradient.
+const DELTA_RENORMALISED: u32 = 1u;
 
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into

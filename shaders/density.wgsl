@@ -20,19 +20,28 @@
 @group(0) @binding(7) var<storage, read> cand: array<vec4<u32>>;
 // (drho, seep): this pass writes drho (.x), the momentum pass the seepage gradient (.y), so
 // that the integrate pass reads both from one binding (gpu::buffers::GpuRates::drho_seep).
-@group(0) @binding(8) var<storage, read_write> drho_out: array<vec2<f32>>;
-@group(0) @binding(9) var<storage, read_write> grad_v_out: array<vec4<f32>>;
-@group(0) @binding(10) var<storage, read_write> pore_p_out: array<f32>;
-@group(0) @binding(11) var<storage, read_write> transport_out: array<vec4<f32>>;
+// The water's renormalised density gradient (density_gradient.wgsl), read only with
+// params.delta_form == DELTA_RENORMALISED.
+@group(0) @binding(8) var<storage, read> grad_rho: array<vec2<f32>>;
+@group(0) @binding(9) var<storage, read_write> drho_out: array<vec2<f32>>;
+@group(0) @binding(10) var<storage, read_write> grad_v_out: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> pore_p_out: array<f32>;
+@group(0) @binding(12) var<storage, read_write> transport_out: array<vec4<f32>>;
 // The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
 // writes nothing, so the rates the leapfrog carries stay.
-@group(0) @binding(12) var<uniform> gate: Clock;
+@group(0) @binding(13) var<uniform> gate: Clock;
 
-// delta-SPH diffusion of one water pair with the hydrostatic part removed
-// (cpu::density::delta_diffusion); d = x_i - x_j, grad_i W_ij = f d.
-fn delta_diffusion(rho_i: f32, rho_j: f32, d: vec2<f32>, r2: f32, f: f32, p: Params) -> f32 {
-    let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w);
-    let psi = rho_i - rho_j + hydro;
+// delta-SPH diffusion of one water pair about a linear profile (cpu::density::delta_diffusion):
+// the hydrostatic one, or that of the pair's mean renormalised gradient g_mean;
+// d = x_i - x_j, grad_i W_ij = f d.
+fn delta_diffusion(rho_i: f32, rho_j: f32, g_mean: vec2<f32>, d: vec2<f32>, r2: f32, f: f32, p: Params) -> f32 {
+    var psi = 0.0;
+    if p.delta_form == DELTA_RENORMALISED {
+        psi = rho_i - rho_j - (g_mean.x * d.x + g_mean.y * d.y);
+    } else {
+        let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w);
+        psi = rho_i - rho_j + hydro;
+    }
     return 2.0 * p.delta_w * p.h * p.c_w * (p.mass_w / rho_j) * psi * f * r2 / (r2 + 0.01 * p.h * p.h);
 }
 
@@ -62,6 +71,11 @@ fn density_strain_rate(
     let vi = vui.xy;
     let ui = vui.zw;
     let xi = pos[i];
+    // The particle's own density gradient, read once (density_gradient.wgsl).
+    var grad_rho_i = vec2<f32>(0.0);
+    if water && params.delta_form == DELTA_RENORMALISED {
+        grad_rho_i = grad_rho[i];
+    }
     var drho = 0.0;
     var l = vec4<f32>(0.0);
     var pw_sum = 0.0;
@@ -109,7 +123,11 @@ fn density_strain_rate(
                 }
                 drho = drho - mass * (du.x * g.x + du.y * g.y);
                 if same && water && params.delta_w > 0.0 {
-                    drho = drho + delta_diffusion(rho_i, rho[j].x, d, r2, f, params);
+                    var g_mean = vec2<f32>(0.0);
+                    if params.delta_form == DELTA_RENORMALISED {
+                        g_mean = 0.5 * (grad_rho_i + grad_rho[j]);
+                    }
+                    drho = drho + delta_diffusion(rho_i, rho[j].x, g_mean, d, r2, f, params);
                 }
                 // The soil's volumes from its kinematic density (cpu::density).
                 let rj = rho[j];

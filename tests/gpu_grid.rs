@@ -4,9 +4,10 @@
 //! Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe).
 
 use glam::Vec2;
-use seepsph::cpu::{density::density_strain_rate, Rates};
+use seepsph::cpu::{density::density_strain_rate, density_gradient::density_gradient, Rates};
 use seepsph::gpu::buffers::{GpuParticles, GpuRates};
 use seepsph::gpu::density::DensityStrainRate;
+use seepsph::gpu::density_gradient::DensityGradient;
 use seepsph::gpu::grid::{GpuGrid, GridPasses};
 use seepsph::gpu::momentum::Momentum;
 use seepsph::gpu::scan::Scan;
@@ -17,6 +18,7 @@ use seepsph::gpu::GpuContext;
 use seepsph::physics::{tait_pressure, Params, KIND_NAMES};
 use seepsph::sim;
 use seepsph::solver::grid::Grid;
+use seepsph::solver::renormalised_delta;
 use seepsph::state::State;
 mod common;
 use common::{kodaka, Lcg};
@@ -343,10 +345,19 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let grid = GpuGrid::new(device, &passes, p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, st.len() as u32);
     let bg = density.bind(device, &gst, &grid, &rates, None);
+    // The density gradient first where the case's delta-SPH reads it.
+    let gradient = renormalised_delta(p).then(|| {
+        let d = DensityGradient::new(device, seepsph::gpu::shader::WG_PARTICLES);
+        let bg = d.bind(device, &gst, &grid, &rates, None);
+        (d, bg)
+    });
     let mut enc = device.create_command_encoder(&Default::default());
     grid.encode(&passes, &mut enc);
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
+        if let Some((d, gbg)) = &gradient {
+            d.encode(&mut pass, gbg, st.len() as u32);
+        }
         density.encode(&mut pass, &bg, st.len() as u32);
     }
     let t = Instant::now();
@@ -354,6 +365,7 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let mut rb = Readback::new(device, 16);
     let (drho, grad_v, pore) = rates.read_density(device, queue, &mut rb);
     let transport = rates.read_transport(device, queue, &mut rb);
+    let grad_rho = rates.read_grad_rho(device, queue, &mut rb);
     let gpu_s = t.elapsed().as_secs_f64();
     // Warm timing: the same command buffer content, bind groups reused.
     let reps = 10;
@@ -388,6 +400,7 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     }
     let cpu_grid_ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
     let mut cw = Rates::new(st.len());
+    density_gradient(st, &gw, p, &mut cw);
     let t = Instant::now();
     for _ in 0..reps {
         density_strain_rate(st, &gw, p, &mut cw);
@@ -403,6 +416,9 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let mut g = Grid::default();
     g.build(&st.pos, &st.kind, p);
     let mut cpu = Rates::new(st.len());
+    if renormalised_delta(p) {
+        density_gradient(st, &g, p, &mut cpu);
+    }
     density_strain_rate(st, &g, p, &mut cpu);
     let cpu_s = t.elapsed().as_secs_f64();
     eprintln!(
@@ -418,6 +434,13 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
         check_close(&format!("{label} grad_v[{k}]"), &gk, &ck, &st.id);
     }
     check_close(&format!("{label} pore_p"), &pore, &cpu.pore_p, &st.id);
+    if renormalised_delta(p) {
+        for k in 0..2 {
+            let gk: Vec<f32> = grad_rho.iter().map(|v| v[k]).collect();
+            let ck: Vec<f32> = cpu.grad_rho.iter().map(|v| v[k]).collect();
+            check_close(&format!("{label} grad_rho[{k}]"), &gk, &ck, &st.id);
+        }
+    }
     for k in 0..4 {
         let gk: Vec<f32> = transport.iter().map(|v| v[k]).collect();
         let ck: Vec<f32> = cpu.transport.iter().map(|v| v[k]).collect();
@@ -495,6 +518,19 @@ fn density_matches_cpu_on_kodaka() {
         "the correction changed {changed} density rates only"
     );
     density_parity(&ctx, &kc, &st, "kodaka disturbed, corrected soil gradient");
+    // The renormalised delta-SPH (water.delta_form): the gradient pass, then the density
+    // rates it changes.
+    let mut rn = p;
+    rn.delta_form = seepsph::physics::DELTA_RENORMALISED;
+    let mut d = Rates::new(st.len());
+    density_gradient(&st, &g, &rn, &mut d);
+    density_strain_rate(&st, &g, &rn, &mut d);
+    let changed = (0..st.len()).filter(|&i| a.drho[i] != d.drho[i]).count();
+    assert!(
+        changed > 50,
+        "the renormalised form changed {changed} density rates only"
+    );
+    density_parity(&ctx, &rn, &st, "kodaka disturbed, renormalised delta-SPH");
 }
 
 /// The rate passes bound with the clock as their gate write nothing when its dt is 0 (the

@@ -68,15 +68,19 @@ fn setup_with(name: &str, leapfrog: bool) -> (Params, State, f64) {
 struct Scheme {
     leapfrog: bool,
     implicit_drag: bool,
+    /// `water.delta_form = "renormalised"` (the density gradient pass before each density).
+    renormalised_delta: bool,
 }
 
 const PC: Scheme = Scheme {
     leapfrog: false,
     implicit_drag: false,
+    renormalised_delta: false,
 };
 const LEAPFROG: Scheme = Scheme {
     leapfrog: true,
     implicit_drag: false,
+    renormalised_delta: false,
 };
 
 /// Both solvers from the same initial state of a case.
@@ -84,6 +88,9 @@ fn both(name: &str, scheme: Scheme) -> (CpuSolver, GpuSolver, Params, f64) {
     let (mut params, state, dx) = setup_with(name, scheme.leapfrog);
     if scheme.implicit_drag {
         params.drag = DRAG_IMPLICIT;
+    }
+    if scheme.renormalised_delta {
+        params.delta_form = seepsph::physics::DELTA_RENORMALISED;
     }
     let cpu = CpuSolver::new(params, state.clone());
     let gpu = gpu_solver(params, state);
@@ -493,9 +500,34 @@ fn one_step_with_the_implicit_drag_matches_cpu_kodaka() {
             Scheme {
                 leapfrog,
                 implicit_drag: true,
+                renormalised_delta: false,
             },
         );
     }
+}
+
+/// The renormalised delta-SPH (`gpu::density_gradient` before each density pass; gated in
+/// the leapfrog's evaluation), both integrators.
+#[test]
+fn one_step_with_the_renormalised_delta_matches_cpu_kodaka() {
+    for leapfrog in [false, true] {
+        let scheme = Scheme {
+            leapfrog,
+            implicit_drag: false,
+            renormalised_delta: true,
+        };
+        one_step("kodaka2001.toml", scheme);
+    }
+}
+
+#[test]
+fn two_hundred_leapfrog_steps_with_the_renormalised_delta_kodaka() {
+    let scheme = Scheme {
+        leapfrog: true,
+        implicit_drag: false,
+        renormalised_delta: true,
+    };
+    many_steps("kodaka2001.toml", 200, scheme);
 }
 
 #[test]
@@ -507,6 +539,7 @@ fn two_hundred_steps_with_the_implicit_drag_kodaka() {
             Scheme {
                 leapfrog,
                 implicit_drag: true,
+                renormalised_delta: false,
             },
         );
     }

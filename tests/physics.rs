@@ -999,3 +999,99 @@ fn the_corrected_soil_gradient_is_exact_at_the_free_surface() {
     }
     assert!(top_p.1 < 0.7, "plain top row: {top_p:?}");
 }
+
+/// The renormalised delta-SPH (`water.delta_form = "renormalised"`, Antuono et al. 2010)
+/// diffuses a density field only through its deviation from a linear one: a quadratic field
+/// (the shape of a consolidating layer's excess pore pressure) is left alone inside the
+/// water, where the hydrostatic form diffuses it by delta h c0 laplacian(rho). The density
+/// gradient pass gives a linear field's gradient where the support is full and the
+/// hydrostatic gradient in the two rows next to a wall (`kernel::DELTA_RENORMALISED_MIN`).
+/// At rest the density rate is the diffusion alone.
+#[test]
+fn renormalised_delta_sph_leaves_smooth_fields_alone() {
+    use seepsph::cpu::density::density_strain_rate;
+    use seepsph::cpu::density_gradient::{density_gradient, hydrostatic_gradient};
+    use seepsph::physics::{DELTA_HYDROSTATIC, DELTA_RENORMALISED, KIND_WATER};
+    let text = std::fs::read_to_string("cases/hydrostatic.toml").unwrap();
+    let c = case::parse(&text, "test").unwrap();
+    let s = sim::setup(&c);
+    let (p, mut st) = (s.params, s.state);
+    let water: Vec<usize> = (0..st.len())
+        .filter(|&i| st.kind[i] == KIND_WATER)
+        .collect();
+    let (x0, x1, top) = water
+        .iter()
+        .fold((f32::MAX, f32::MIN, f32::MIN), |(a, b, t), &i| {
+            let x = st.pos[i];
+            (a.min(x.x), b.max(x.x), t.max(x.y))
+        });
+    let (xc, yc) = (0.5 * (x0 + x1), 0.5 * top);
+    let hydro = |y: f32| tait_density((p.rho0_w * p.gravity * (top - y)) as f64, &s.params) as f32;
+    let rates = |st: &State, p: &Params| {
+        let mut g = Grid::default();
+        g.build(&st.pos, &st.kind, p);
+        let mut r = Rates::new(st.len());
+        density_gradient(st, &g, p, &mut r);
+        density_strain_rate(st, &g, p, &mut r);
+        r
+    };
+    let worst = |r: &Rates, idx: &[usize]| idx.iter().map(|&i| r.drho[i].abs()).fold(0.0, f32::max);
+    let band = |lo: f32, hi: f32| -> Vec<usize> {
+        water
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let x = st.pos[i];
+                let from_wall = (x.x - x0).min(x1 - x.x);
+                from_wall >= lo && from_wall < hi && x.y > 4.0 * p.h && x.y < top - 4.0 * p.h
+            })
+            .collect()
+    };
+    // Inside: 4h from walls, floor and surface; the wall rows: the two next to a side wall.
+    let inside = band(4.0 * p.h, f32::MAX);
+    let wall_rows = band(0.0, 1.5 * p.dx);
+    assert!(
+        inside.len() > 50 && wall_rows.len() > 10,
+        "{} {}",
+        inside.len(),
+        wall_rows.len()
+    );
+    let mut field = |f: &dyn Fn(Vec2) -> f32| {
+        for &i in &water {
+            st.rho[i] = hydro(st.pos[i].y) + f(st.pos[i]);
+        }
+        let (mut ph, mut pr) = (p, p);
+        ph.delta_form = DELTA_HYDROSTATIC;
+        pr.delta_form = DELTA_RENORMALISED;
+        (rates(&st, &ph), rates(&st, &pr))
+    };
+    let rho0 = p.rho0_w;
+    let scale = 1e-3 * rho0 / (yc * yc);
+    let (hq, rq) = field(&|x: Vec2| scale * ((x.x - xc).powi(2) + 2.0 * (x.y - yc).powi(2)));
+    let (hq_in, rq_in) = (worst(&hq, &inside), worst(&rq, &inside));
+    // A linear field along x: its gradient inside, the hydrostatic one at the wall rows.
+    let slope = 1e-3 * rho0 / (x1 - x0);
+    let (_, rl) = field(&|x: Vec2| slope * (x.x - xc));
+    let hg = hydrostatic_gradient(&p);
+    let inside_err = inside
+        .iter()
+        .map(|&i| (rl.grad_rho[i].x / slope - 1.0).abs())
+        .fold(0.0, f32::max);
+    let at_walls = wall_rows.iter().filter(|&&i| rl.grad_rho[i] == hg).count();
+    eprintln!(
+        "quadratic inside: hydrostatic {hq_in:.3e}, renormalised {rq_in:.3e} kg/m3/s; \
+         linear in x: d rho/dx inside within {inside_err:.2e}, hydrostatic gradient at \
+         {at_walls} of {} wall-row particles",
+        wall_rows.len()
+    );
+    // The hydrostatic form's inside value is delta h c0 laplacian(rho) within the kernel's
+    // second moment: 6 scale delta h c0 to a factor of two.
+    let expect = 6.0 * scale * p.delta_w * p.h * p.c_w;
+    assert!(
+        hq_in > 0.5 * expect && hq_in < 2.0 * expect,
+        "{hq_in} vs {expect}"
+    );
+    assert!(rq_in < 0.02 * hq_in, "quadratic inside: {rq_in} vs {hq_in}");
+    assert!(inside_err < 1e-2, "d rho/dx inside: {inside_err}");
+    assert_eq!(at_walls, wall_rows.len(), "the wall rows' gradient");
+}

@@ -16,6 +16,7 @@ fn opts(out: PathBuf, root: PathBuf) -> Options {
         drag: None,
         cfl: None,
         soil_gradient: None,
+        delta_form: None,
     }
 }
 

@@ -15,7 +15,7 @@
 use crate::physics::Params;
 use crate::solver::flow;
 use crate::solver::grid::Census;
-use crate::solver::{leapfrog, passes};
+use crate::solver::{leapfrog, passes, renormalised_delta};
 use serde::Serialize;
 
 /// One pass of a step in the model.
@@ -108,8 +108,30 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                     + cells * (8.0 + 8.0 + if levels > 1 { 8.0 } else { 0.0 });
                 ([own, 0.0], 2 + 2 * levels, 2)
             }
-            // 36 B own, 40 B written per mobile particle; kind and the writes otherwise.
-            "density_strain_rate" => ([nm * 76.0 + other * 44.0, scan + nb(&DENSITY_NB)], 1, 0),
+            // Water only (the others write their zero): pos, rho, kind; a water neighbour's
+            // rho; the gradient written.
+            "density_gradient" => {
+                let rows = nw * (c.rows * ROW_B + c.candidates * CANDIDATE_B);
+                (
+                    [
+                        nw * 28.0 + (n - nw) * 12.0,
+                        rows + nw * c.neighbours[0][0] * 8.0,
+                    ],
+                    1,
+                    0,
+                )
+            }
+            // 36 B own, 40 B written per mobile particle; kind and the writes otherwise; with
+            // the renormalised delta-SPH a water pair also reads both gradients.
+            "density_strain_rate" => {
+                let (own_g, nb_g) = if renormalised_delta(p) {
+                    (nw * 8.0, nw * c.neighbours[0][0] * 8.0)
+                } else {
+                    (0.0, 0.0)
+                };
+                let own = nm * 76.0 + other * 44.0 + own_g;
+                ([own, scan + nb(&DENSITY_NB) + nb_g], 1, 0)
+            }
             "stress_rate" => ([ns * 36.0 + (n - ns) * 4.0 + n * 16.0, 0.0], 1, 0),
             // The leapfrog's evaluation binds the half kick's velocities apart (+16 B).
             "momentum" => {

@@ -109,6 +109,11 @@ pub struct Water {
     /// correction of Fourtakas et al. 2019); 0 turns it off. Not in the paper: see docs/model.md.
     #[serde(default = "default_delta")]
     pub delta: f64,
+    /// What the delta-SPH diffusion leaves alone: "hydrostatic" (the hydrostatic profile,
+    /// Fourtakas et al. 2019) or "renormalised" (any linear profile, from the renormalised
+    /// density gradient, Antuono et al. 2010; one more gather); see docs/model.md.
+    #[serde(default = "default_delta_form")]
+    pub delta_form: String,
     /// Rectangles filled with water (may overlap soil: saturated soil); derived from
     /// `[sheet_pile_problem]` when the case has one.
     #[serde(default)]
@@ -350,6 +355,9 @@ fn default_water_alpha() -> f64 {
 }
 fn default_delta() -> f64 {
     0.1
+}
+fn default_delta_form() -> String {
+    "hydrostatic".into()
 }
 fn default_porosity() -> f64 {
     0.35

@@ -216,6 +216,13 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
         in_closed("water.beta", w.beta, 0.0, 10.0)?;
         // delta-SPH is used with delta ~ 0.1; 0 turns it off.
         in_closed("water.delta", w.delta, 0.0, 1.0)?;
+        if w.delta_form != "hydrostatic" && w.delta_form != "renormalised" {
+            return Err(bad(
+                "water.delta_form",
+                format!("\"{}\"", w.delta_form),
+                "must be \"hydrostatic\" or \"renormalised\"",
+            ));
+        }
         check_regions("water.regions", &w.regions, &case.tank, res.dx)?;
         if let Some(i) = w.regions.iter().position(|r| r.held) {
             return Err(bad(

@@ -181,6 +181,10 @@ pub struct ValidateArgs {
     /// case files).
     #[arg(long, value_parser = ["plain", "corrected"])]
     pub soil_gradient: Option<String>,
+    /// Run every case with water with this delta-SPH form (`water.delta_form`; default: as
+    /// in the case files).
+    #[arg(long, value_parser = ["hydrostatic", "renormalised"])]
+    pub delta_form: Option<String>,
 }
 
 /// `seepsph render`.

@@ -94,6 +94,7 @@ pub fn validate(a: ValidateArgs) -> ExitCode {
         drag: a.drag,
         cfl: a.cfl,
         soil_gradient: a.soil_gradient,
+        delta_form: a.delta_form,
     };
     match validate::run_cases(&a.names, &opts) {
         Ok(r) => {

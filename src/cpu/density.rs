@@ -2,7 +2,7 @@
 //!
 //! - Continuity (eq. 13): D rho_i / Dt = sum_j m_j (u_i - u_j) . grad_i W_ij over the
 //!   particle's own phase and its walls (u = 0, mass of the particle's phase), plus the
-//!   delta-SPH diffusion between water particles; u is the velocity the particles move with
+//!   delta-SPH diffusion between water particles (`delta_diffusion`); u is the velocity the particles move with
 //!   (the transport velocity for water, `solver::transport`; v for soil).
 //! - Velocity gradient for the strain and rotation rates (eqs. 21-24) and the viscous stress
 //!   (eq. 15): grad v_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m_j / rho_j, over the
@@ -23,7 +23,7 @@ use super::{particle_terms, Rates};
 use crate::physics::kernel::{gradient_correctable, gradient_correction};
 use crate::physics::{
     is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
-    KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
+    DELTA_RENORMALISED, KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
 };
 use crate::solver::grid::Grid;
 use crate::solver::transport::water_transport;
@@ -31,24 +31,31 @@ use crate::state::State;
 use glam::Vec2;
 use rayon::prelude::*;
 
-/// delta-SPH diffusion of one water pair (Molteni & Colagrossi 2009) with the hydrostatic
-/// part of the density difference removed (Fourtakas et al. 2019), so that a column at rest
-/// is not diffused away from rho0 g (H - y):
-/// 2 delta h c0 V_j (rho_i - rho_j - rho0 g (y_j - y_i)/c0^2) F r^2 / (r^2 + 0.01 h^2),
-/// with grad_i W_ij = F (x_i - x_j).
-/// `vol_j` = m / rho_j.
+/// delta-SPH diffusion of one water pair (Molteni & Colagrossi 2009) about a linear profile:
+/// 2 delta h c0 V_j psi F r^2 / (r^2 + 0.01 h^2), with grad_i W_ij = F (x_i - x_j), and psi
+/// the density difference less its linear part, so that a column at rest is not diffused
+/// away from rho0 g (H - y): `DELTA_HYDROSTATIC`, psi = rho_i - rho_j - rho0 g (y_i - y_j)
+/// / c0^2 (Fourtakas et al. 2019); `DELTA_RENORMALISED`, psi = rho_i - rho_j - G.(x_i - x_j)
+/// with G = `g_mean` the pair's mean renormalised gradient (Antuono et al. 2010;
+/// `cpu::density_gradient`). `vol_j` = m / rho_j.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn delta_diffusion(
     rho_i: f32,
     rho_j: f32,
+    g_mean: Vec2,
     vol_j: f32,
     d: Vec2,
     r2: f32,
     f: f32,
     p: &Params,
 ) -> f32 {
-    let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w); // d.y = y_i - y_j
-    let psi = rho_i - rho_j + hydro;
+    let psi = if p.delta_form == DELTA_RENORMALISED {
+        rho_i - rho_j - g_mean.dot(d)
+    } else {
+        let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w); // d.y = y_i - y_j
+        rho_i - rho_j + hydro
+    };
     2.0 * p.delta_w * p.h * p.c_w * vol_j * psi * f * r2 / (r2 + 0.01 * p.h * p.h)
 }
 
@@ -61,6 +68,7 @@ fn particle(
     i: usize,
     st: &State,
     terms: &[[f32; 4]],
+    grad_rho: &[Vec2],
     grid: &Grid,
     p: &Params,
 ) -> (f32, [f32; 4], f32, [f32; 4]) {
@@ -111,7 +119,12 @@ fn particle(
             let du = if water { st.vel_adv[j] - ui } else { dv };
             drho -= mass * du.dot(g);
             if same && water && p.delta_w > 0.0 {
-                drho += delta_diffusion(rho_i, st.rho[j], terms[j][0], d, r2, f, p);
+                let g_mean = if p.delta_form == DELTA_RENORMALISED {
+                    0.5 * (grad_rho[i] + grad_rho[j])
+                } else {
+                    Vec2::ZERO
+                };
+                drho += delta_diffusion(rho_i, st.rho[j], g_mean, terms[j][0], d, r2, f, p);
             }
             // V_j = m / rho_j (m / rho_kin for soil); walls mirror i's.
             let vol = terms[if same { j } else { i }][0];
@@ -170,6 +183,8 @@ const FREE: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates) {
     let mut terms = std::mem::take(&mut out.terms);
     particle_terms(st, p, &mut terms);
+    // Written by `cpu::density_gradient` before this pass where the case uses it.
+    let out_grad_rho = std::mem::take(&mut out.grad_rho);
     out.drho
         .par_iter_mut()
         .zip(out.grad_v.par_iter_mut())
@@ -177,7 +192,8 @@ pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates)
         .zip(out.transport.par_iter_mut())
         .enumerate()
         .for_each(|(i, (((drho, gv), pore), t))| {
-            (*drho, *gv, *pore, *t) = particle(i, st, &terms, grid, p);
+            (*drho, *gv, *pore, *t) = particle(i, st, &terms, &out_grad_rho, grid, p);
         });
     out.terms = terms;
+    out.grad_rho = out_grad_rho;
 }

@@ -7,6 +7,8 @@
 //!   grid -> density_strain_rate -> stress_rate -> momentum -> time_step ->
 //!   integrate(Predictor) -> grid -> density_strain_rate -> stress_rate -> momentum ->
 //!   integrate(Corrector)
+//! (with `water.delta_form = "renormalised"` density_gradient before each
+//! density_strain_rate)
 //! or (leapfrog, `solver::schedule`, the rates carried from the step before)
 //!   [grid -> soil_filter ->] time_step -> integrate(KickDrift), keep_half -> grid ->
 //!   density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
@@ -15,6 +17,7 @@
 //! `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.
 
 pub mod density;
+pub mod density_gradient;
 pub mod drag;
 pub mod driver;
 pub mod filter;
@@ -58,6 +61,9 @@ pub struct Rates {
     /// With `run.drag = "implicit"`: the accelerations without the drag, which the drag
     /// pass reads (momentum pass; `acc` then holds the drag pass's sum).
     pub acc_free: Vec<Vec2>,
+    /// At water particles, the renormalised density gradient (`density_gradient`, with
+    /// `water.delta_form = "renormalised"`; empty otherwise).
+    pub grad_rho: Vec<Vec2>,
     /// CPU only, this stage's `particle_terms` (written by the density and the momentum
     /// pass before their gathers).
     pub terms: Vec<[f32; 4]>,
@@ -99,6 +105,7 @@ impl Rates {
             seep: vec![0.0; n],
             drag_rate: vec![0.0; n],
             acc_free: vec![Vec2::ZERO; n],
+            grad_rho: Vec::new(),
             terms: vec![[0.0; 4]; n],
             stress_r2: vec![[0.0; 4]; n],
         }

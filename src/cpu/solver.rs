@@ -3,12 +3,14 @@
 //! (`solver::schedule`), checks every state, and implements the backend-neutral `Solver`
 //! for the run loop.
 
-use super::{density, drag, filter, inflow, integrate, momentum, stress, timestep, Rates};
+use super::{
+    density, density_gradient, drag, filter, inflow, integrate, momentum, stress, timestep, Rates,
+};
 use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
-    check_state, dt_floor, flow, has_pass, is_filter_step, leapfrog, phases, Carried, InflowState,
-    Phases, Stage, StepError, PASSES,
+    check_state, dt_floor, flow, has_pass, is_filter_step, leapfrog, phases, renormalised_delta,
+    Carried, InflowState, Phases, Stage, StepError, PASSES,
 };
 use crate::state::State;
 use glam::Vec2;
@@ -79,6 +81,9 @@ impl CpuSolver {
         p: &Params,
         rates: &mut Rates,
     ) {
+        if renormalised_delta(p) {
+            density_gradient::density_gradient(state, grid, p, rates);
+        }
         density::density_strain_rate(state, grid, p, rates);
         stress::stress_rate(state, p, rates);
         momentum::momentum(state, drag_vel[0], grid, p, rates);
@@ -101,6 +106,7 @@ impl CpuSolver {
             t0.elapsed().as_secs_f64() / reps as f64
         };
         let t_grid = timed(&mut || grid.build(&st.pos, &st.kind, &p));
+        let t_gradient = timed(&mut || density_gradient::density_gradient(st, grid, &p, rates));
         let t_density = timed(&mut || density::density_strain_rate(st, grid, &p, rates));
         let t_stress = timed(&mut || stress::stress_rate(st, &p, rates));
         let t_momentum = timed(&mut || momentum::momentum(st, &st.vel, grid, &p, rates));
@@ -110,7 +116,9 @@ impl CpuSolver {
         let dt = if dt.is_finite() { dt } else { 0.0 };
         let t_int =
             timed(&mut || integrate::integrate(st, rates, dt, Stage::Predictor, &p, &mut out));
-        let t = [t_grid, t_density, t_stress, t_momentum, t_drag, t_dt, t_int];
+        let t = [
+            t_grid, t_gradient, t_density, t_stress, t_momentum, t_drag, t_dt, t_int,
+        ];
         PASSES
             .iter()
             .zip(t)

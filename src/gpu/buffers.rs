@@ -85,6 +85,9 @@ pub struct GpuRates {
     /// hydraulic gradient on soil-phase particles (momentum pass, .y), in one record so that
     /// the integrate pass, which reads both, stays within 16 storage bindings.
     pub drho_seep: wgpu::Buffer,
+    /// The water's renormalised density gradient as vec2<f32> (density_gradient pass, read
+    /// by the density pass; `cpu::density_gradient`).
+    pub grad_rho: wgpu::Buffer,
     /// [dvx/dx, dvx/dy, dvy/dx, dvy/dy] as vec4<f32>.
     pub grad_v: wgpu::Buffer,
     pub pore_p: wgpu::Buffer,
@@ -108,6 +111,7 @@ impl GpuRates {
         GpuRates {
             n,
             drho_seep: storage_buffer(device, "drho_seep", n64 * 8),
+            grad_rho: storage_buffer(device, "grad_rho", n64 * 8),
             grad_v: storage_buffer(device, "grad_v", n64 * 16),
             pore_p: storage_buffer(device, "pore_p", n64 * 4),
             transport: storage_buffer(device, "transport", n64 * 16),
@@ -146,6 +150,16 @@ impl GpuRates {
             ds.iter().map(|r| r[0]).collect(),
             ds.iter().map(|r| r[1]).collect(),
         )
+    }
+
+    /// The density gradient pass's output read back.
+    pub fn read_grad_rho(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        rb: &mut Readback,
+    ) -> Vec<[f32; 2]> {
+        rb.read(device, queue, &self.grad_rho, self.n as usize)
     }
 
     /// The density pass's transport ([n, v_s.x, v_s.y, f]) read back.

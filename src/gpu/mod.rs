@@ -9,6 +9,7 @@ pub mod adapters;
 pub mod buffers;
 pub mod context;
 pub mod density;
+pub mod density_gradient;
 pub mod drag;
 pub mod filter;
 pub mod grid;

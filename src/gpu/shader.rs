@@ -15,6 +15,8 @@ pub const HASH_COUNT: &str = include_str!("../../shaders/hash_count.wgsl");
 pub const SCAN: &str = include_str!("../../shaders/scan.wgsl");
 /// Pass 3 of the grid: particle indices in cell order, ascending inside a cell.
 pub const SCATTER: &str = include_str!("../../shaders/scatter.wgsl");
+/// The water's renormalised density gradient (cpu::density_gradient).
+pub const DENSITY_GRADIENT: &str = include_str!("../../shaders/density_gradient.wgsl");
 /// Density rate, velocity gradient and pore pressure (cpu::density).
 pub const DENSITY: &str = include_str!("../../shaders/density.wgsl");
 /// Acceleration of water and soil, gravity included (cpu::momentum).
@@ -55,6 +57,10 @@ pub fn all_composed() -> Vec<(&'static str, String)> {
         ("hash_count.wgsl", compose(HASH_COUNT, WG_PARTICLES)),
         ("scan.wgsl", compose(SCAN, WG_SCAN)),
         ("scatter.wgsl", compose(SCATTER, WG_PARTICLES)),
+        (
+            "density_gradient.wgsl",
+            compose(DENSITY_GRADIENT, WG_PARTICLES),
+        ),
         ("density.wgsl", compose(DENSITY, WG_PARTICLES)),
         ("momentum.wgsl", compose(MOMENTUM, WG_PARTICLES)),
         ("drag.wgsl", compose(DRAG, WG_PARTICLES)),

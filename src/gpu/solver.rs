@@ -37,6 +37,7 @@ use groups::RateGroups;
 use super::buffers::{GpuParticles, GpuRates};
 use super::context::{ContextOptions, GpuContext, GpuError, Requirements};
 use super::density::DensityStrainRate;
+use super::density_gradient::DensityGradient;
 use super::drag::Drag;
 use super::filter::SoilFilter;
 use super::grid::{GpuGrid, GridPasses};
@@ -49,7 +50,7 @@ use super::timestep::{Clock, TimeStep};
 use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::{flow, InflowState};
-use crate::solver::{is_filter_step, leapfrog};
+use crate::solver::{is_filter_step, leapfrog, renormalised_delta};
 use crate::solver::{phases, StepError};
 
 use crate::state::State;
@@ -59,6 +60,8 @@ pub const MAX_BATCH: u64 = 64;
 
 struct Passes {
     grid: GridPasses,
+    /// Only with the renormalised delta-SPH (`solver::renormalised_delta`).
+    density_gradient: Option<DensityGradient>,
     density: DensityStrainRate,
     stress: StressRate,
     momentum: Momentum,
@@ -128,6 +131,7 @@ impl GpuSolver {
         let flow = InflowState::new(&state);
         let passes = Passes {
             grid: GridPasses::new(device),
+            density_gradient: renormalised_delta(&params).then(|| DensityGradient::new(device, wg)),
             density: DensityStrainRate::new(device, wg),
             stress: StressRate::new(device, wg),
             momentum: Momentum::new(device, wg),
@@ -216,11 +220,15 @@ impl GpuSolver {
         })
     }
 
-    /// Record the rates of set k: density + strain rate, stress rate, momentum, the
+    /// Record the rates of set k: [density gradient,] density + strain rate, stress rate,
+    /// momentum, the
     /// implicit drag (on the other set's velocities, the start of the step's, when
     /// `drag_on_start`: `cpu::drag`).
     fn record_rates(&self, pass: &mut wgpu::ComputePass<'_>, k: usize, drag_on_start: bool) {
         let g = &self.rate_groups[k];
+        if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.density_gradient) {
+            d.encode(pass, bg, self.n);
+        }
         self.passes.density.encode(pass, &g.density, self.n);
         self.passes.stress.encode(pass, &g.stress, self.n);
         self.passes.momentum.encode(pass, &g.momentum, self.n);
@@ -336,6 +344,9 @@ impl GpuSolver {
         });
         let g = &self.rate_groups[o];
         let [density, stress, momentum] = &g.gated;
+        if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.gated_density_gradient) {
+            d.encode(&mut pass, bg, self.n);
+        }
         self.passes.density.encode(&mut pass, density, self.n);
         self.passes.stress.encode(&mut pass, stress, self.n);
         self.passes.momentum.encode(&mut pass, momentum, self.n);

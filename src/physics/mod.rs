@@ -159,6 +159,8 @@ pub struct Params {
     pub drag: u32,
     /// `SOIL_GRADIENT_PLAIN` or `SOIL_GRADIENT_CORRECTED` (`kernel::gradient_correction`).
     pub soil_gradient: u32,
+    /// `DELTA_HYDROSTATIC` or `DELTA_RENORMALISED` (`cpu::density::delta_diffusion`).
+    pub delta_form: u32,
 }
 
 /// The surface load's acceleration on a soil particle placed at x0 (its initial position,
@@ -194,6 +196,12 @@ pub const SOIL_WALLS_FREE_SLIP: u32 = 1;
 /// kernel gradient, or corrected by the particle's M⁻¹ (`kernel::gradient_correction`).
 pub const SOIL_GRADIENT_PLAIN: u32 = 0;
 pub const SOIL_GRADIENT_CORRECTED: u32 = 1;
+/// `Params::delta_form`: the delta-SPH diffusion of the water's density about the hydrostatic
+/// profile (Fourtakas et al. 2019), or about the linear profile of its renormalised gradient
+/// (Antuono et al. 2010; `cpu::density_gradient`), which leaves every smooth field's
+/// curvature, a consolidating pore pressure's included, undiffused to O(h^2).
+pub const DELTA_HYDROSTATIC: u32 = 0;
+pub const DELTA_RENORMALISED: u32 = 1;
 /// `Params::integrator`: two force evaluations per step (Monaghan 1989's predictor-corrector)
 /// or one (kick-drift-kick leapfrog), `solver::schedule`.
 pub const INTEGRATOR_PREDICTOR_CORRECTOR: u32 = 0;

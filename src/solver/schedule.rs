@@ -19,14 +19,15 @@
 //! phi* and phi^{n+1}, as on both stages of the predictor-corrector; the half kick is no
 //! state and takes none of them.
 
-use crate::physics::{Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG};
+use crate::physics::{Params, DELTA_RENORMALISED, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG};
 use glam::Vec2;
 
 /// The passes of a step as `pass_times` (both backends) reports them, with the number of
 /// calls one predictor-corrector step with the implicit drag makes of each (the module
 /// doc's order).
-pub const PASSES: [(&str, u32); 7] = [
+pub const PASSES: [(&str, u32); 8] = [
     ("grid", 2),
+    ("density_gradient", 2),
     ("density_strain_rate", 2),
     ("stress_rate", 2),
     ("momentum", 2),
@@ -50,9 +51,18 @@ pub fn passes(p: &Params) -> Vec<(&'static str, u32)> {
 }
 
 /// Whether a step of the case runs the pass `name` of `PASSES` (the drag pass only with the
-/// implicit drag).
+/// implicit drag, the density gradient only for the renormalised delta-SPH).
 pub fn has_pass(p: &Params, name: &str) -> bool {
-    name != "drag" || p.drag == DRAG_IMPLICIT
+    match name {
+        "drag" => p.drag == DRAG_IMPLICIT,
+        "density_gradient" => renormalised_delta(p),
+        _ => true,
+    }
+}
+
+/// Whether the case's delta-SPH needs the density gradient (`cpu::density_gradient`).
+pub fn renormalised_delta(p: &Params) -> bool {
+    p.delta_w > 0.0 && p.delta_form == DELTA_RENORMALISED
 }
 
 /// Force evaluations (momentum passes) per step.

@@ -79,6 +79,9 @@ impl Ctx<'_> {
         if let (Some(g), Some(s)) = (&self.opts.soil_gradient, c.soil.as_mut()) {
             s.gradient = g.clone();
         }
+        if let (Some(f), Some(w)) = (&self.opts.delta_form, c.water.as_mut()) {
+            w.delta_form = f.clone();
+        }
     }
 
     pub fn reference(&self, file: &str) -> PathBuf {

@@ -51,6 +51,8 @@ pub struct Options {
     pub cfl: Option<f64>,
     /// `--soil-gradient`: every case's `soil.gradient` set to this (None: as in the files).
     pub soil_gradient: Option<String>,
+    /// `--delta-form`: every case's `water.delta_form` set to this (None: as in the files).
+    pub delta_form: Option<String>,
 }
 
 type CaseFn = fn(&Ctx) -> Result<CaseOutcome, String>;
@@ -213,6 +215,10 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
         cfl: opts.cfl,
         soil_gradient: opts
             .soil_gradient
+            .clone()
+            .unwrap_or_else(|| "as in the case files".into()),
+        delta_form: opts
+            .delta_form
             .clone()
             .unwrap_or_else(|| "as in the case files".into()),
         backend: requested,

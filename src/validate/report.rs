@@ -123,6 +123,8 @@ pub struct Report {
     pub cfl: Option<f64>,
     /// `--soil-gradient`, or "as in the case files".
     pub soil_gradient: String,
+    /// `--delta-form`, or "as in the case files".
+    pub delta_form: String,
     pub backend: Backend,
     pub seepsph_version: String,
     pub cases: Vec<CaseReport>,

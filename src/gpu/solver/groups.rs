@@ -8,6 +8,8 @@ use crate::gpu::grid::GpuGrid;
 
 /// Bind groups of the rates computed from set k.
 pub(super) struct RateGroups {
+    /// None unless the case uses the renormalised delta-SPH.
+    pub density_gradient: Option<wgpu::BindGroup>,
     pub density: wgpu::BindGroup,
     pub stress: wgpu::BindGroup,
     pub momentum: wgpu::BindGroup,
@@ -17,6 +19,8 @@ pub(super) struct RateGroups {
     pub drag: Option<[wgpu::BindGroup; 2]>,
     /// density, stress, momentum gated by the clock (the leapfrog's evaluation).
     pub gated: [wgpu::BindGroup; 3],
+    /// The density gradient of the leapfrog's evaluation, gated.
+    pub gated_density_gradient: Option<wgpu::BindGroup>,
     /// The implicit drag of the leapfrog's evaluation: gated, on the half kick.
     pub gated_drag: Option<wgpu::BindGroup>,
     pub timestep: wgpu::BindGroup,
@@ -34,7 +38,9 @@ impl RateGroups {
     ) -> RateGroups {
         let (st, other, grid, gate) = (&sets[k], &sets[1 - k], &grids[k], Some(clock));
         let drag = passes.drag.as_ref();
+        let gradient = passes.density_gradient.as_ref();
         RateGroups {
+            density_gradient: gradient.map(|d| d.bind(device, st, grid, rates, None)),
             density: passes.density.bind(device, st, grid, rates, None),
             stress: passes.stress.bind(device, st, rates, None),
             momentum: passes.momentum.bind(device, st, grid, rates, None, None),
@@ -49,6 +55,7 @@ impl RateGroups {
                     .momentum
                     .bind(device, st, grid, rates, Some(other), gate),
             ],
+            gated_density_gradient: gradient.map(|d| d.bind(device, st, grid, rates, gate)),
             gated_drag: drag.map(|d| d.bind(device, st, grid, rates, Some(other), gate)),
             timestep: passes.timestep.bind(device, st, rates, clock),
         }

@@ -31,8 +31,14 @@ impl GpuSolver {
                 in_pass(enc, &|pass| d.encode(pass, &groups[0], n));
             }
         };
-        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 7] = [
+        let gradient = |enc: &mut wgpu::CommandEncoder| {
+            if let (Some(d), Some(bg)) = (&ps.density_gradient, &g.density_gradient) {
+                in_pass(enc, &|pass| d.encode(pass, bg, n));
+            }
+        };
+        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 8] = [
             &|enc| self.grids[k].encode(&ps.grid, enc),
+            &gradient,
             &|enc| in_pass(enc, &|pass| ps.density.encode(pass, &g.density, n)),
             &|enc| in_pass(enc, &|pass| ps.stress.encode(pass, &g.stress, n)),
             &|enc| in_pass(enc, &|pass| ps.momentum.encode(pass, &g.momentum, n)),
@@ -57,7 +63,7 @@ impl GpuSolver {
                 .map(|_| ())
                 .map_err(|e| format!("waiting for the GPU failed: {e}"))
         };
-        let mut times = Vec::with_capacity(7);
+        let mut times = Vec::with_capacity(8);
         let mut fault = None;
         for record in records {
             // Drain earlier work so that only this pass is timed.
