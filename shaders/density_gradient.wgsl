@@ -2,8 +2,8 @@
 // cpu::density_gradient::density_gradient (Antuono et al. 2010), for the delta-SPH of
 // water.delta_form = "renormalised" (density.wgsl):
 //   G_i = M_i^-1 sum_j V_j (rho_j - rho_i) grad_i W_ij, M_i = -sum_j V_j (x_i - x_j) (x) grad_i W_ij
-// over the water neighbours; the hydrostatic gradient where the support is not nearly full
-// (smallest_eigenvalue < DELTA_RENORMALISED_MIN), zero at every other kind.
+// over the water neighbours; the hydrostatic gradient where M is not invertible
+// (gradient_correctable), zero at every other kind.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
@@ -55,7 +55,7 @@ fn density_gradient(
             s = s + g * (vol * (rho_j - rho_i));
         }
     }
-    if smallest_eigenvalue(m) < DELTA_RENORMALISED_MIN {
+    if !gradient_correctable(m) {
         grad_rho_out[i] = vec2<f32>(0.0, -params.rho0_w * params.gravity / (params.c_w * params.c_w));
         return;
     }

@@ -29,20 +29,12 @@ const GRADIENT_CORRECTION_MIN: f32 = 0.25;
 // Whether M = -sum_j V_j (x_i - x_j) (x) grad_i W_ij ([xx, xy, yx, yy]) is inverted for the
 // kernel-gradient correction (physics::kernel::gradient_correction).
 fn gradient_correctable(m: vec4<f32>) -> bool {
-    return smallest_eigenvalue(m) >= GRADIENT_CORRECTION_MIN;
-}
-
-// The smaller eigenvalue of M's symmetric part (physics::kernel::smallest_eigenvalue).
-fn smallest_eigenvalue(m: vec4<f32>) -> f32 {
     let half_tr = 0.5 * (m.x + m.w);
     let off = 0.5 * (m.y + m.z);
     let half_diff = 0.5 * (m.x - m.w);
-    return half_tr - sqrt(half_diff * half_diff + off * off);
+    let lambda_min = half_tr - sqrt(half_diff * half_diff + off * off);
+    return lambda_min >= GRADIENT_CORRECTION_MIN;
 }
-
-// physics::kernel::DELTA_RENORMALISED_MIN: the water's M's smaller eigenvalue from which the
-// delta-SPH takes the renormalised form (a nearly full support).
-const DELTA_RENORMALISED_MIN: f32 = 0.9;
 
 // M^-1 ([xx, xy, yx, yy]) where gradient_correctable(m).
 fn gradient_correction(m: vec4<f32>) -> vec4<f32> {

@@ -1003,14 +1003,14 @@ fn the_corrected_soil_gradient_is_exact_at_the_free_surface() {
 /// The renormalised delta-SPH (`water.delta_form = "renormalised"`, Antuono et al. 2010)
 /// diffuses a density field only through its deviation from a linear one: a quadratic field
 /// (the shape of a consolidating layer's excess pore pressure) is left alone inside the
-/// water, where the hydrostatic form diffuses it by delta h c0 laplacian(rho). The density
-/// gradient pass gives a linear field's gradient where the support is full and the
-/// hydrostatic gradient in the two rows next to a wall (`kernel::DELTA_RENORMALISED_MIN`).
+/// water, where the hydrostatic form diffuses it by delta h c0 laplacian(rho); a linear
+/// field along x is left alone next to the side walls too, where the hydrostatic form's
+/// sums miss the neighbours beyond the wall, and the gradient pass gives its slope there.
 /// At rest the density rate is the diffusion alone.
 #[test]
 fn renormalised_delta_sph_leaves_smooth_fields_alone() {
     use seepsph::cpu::density::density_strain_rate;
-    use seepsph::cpu::density_gradient::{density_gradient, hydrostatic_gradient};
+    use seepsph::cpu::density_gradient::density_gradient;
     use seepsph::physics::{DELTA_HYDROSTATIC, DELTA_RENORMALISED, KIND_WATER};
     let text = std::fs::read_to_string("cases/hydrostatic.toml").unwrap();
     let c = case::parse(&text, "test").unwrap();
@@ -1069,20 +1069,18 @@ fn renormalised_delta_sph_leaves_smooth_fields_alone() {
     let scale = 1e-3 * rho0 / (yc * yc);
     let (hq, rq) = field(&|x: Vec2| scale * ((x.x - xc).powi(2) + 2.0 * (x.y - yc).powi(2)));
     let (hq_in, rq_in) = (worst(&hq, &inside), worst(&rq, &inside));
-    // A linear field along x: its gradient inside, the hydrostatic one at the wall rows.
+    // A linear field along x: its slope from the gradient pass, inside and at the walls.
     let slope = 1e-3 * rho0 / (x1 - x0);
-    let (_, rl) = field(&|x: Vec2| slope * (x.x - xc));
-    let hg = hydrostatic_gradient(&p);
-    let inside_err = inside
+    let (hl, rl) = field(&|x: Vec2| slope * (x.x - xc));
+    let (hl_w, rl_w) = (worst(&hl, &wall_rows), worst(&rl, &wall_rows));
+    let slope_err = inside
         .iter()
+        .chain(&wall_rows)
         .map(|&i| (rl.grad_rho[i].x / slope - 1.0).abs())
         .fold(0.0, f32::max);
-    let at_walls = wall_rows.iter().filter(|&&i| rl.grad_rho[i] == hg).count();
     eprintln!(
         "quadratic inside: hydrostatic {hq_in:.3e}, renormalised {rq_in:.3e} kg/m3/s; \
-         linear in x: d rho/dx inside within {inside_err:.2e}, hydrostatic gradient at \
-         {at_walls} of {} wall-row particles",
-        wall_rows.len()
+         linear in x at the wall rows: {hl_w:.3e}, {rl_w:.3e}; its slope within {slope_err:.2e}"
     );
     // The hydrostatic form's inside value is delta h c0 laplacian(rho) within the kernel's
     // second moment: 6 scale delta h c0 to a factor of two.
@@ -1092,6 +1090,10 @@ fn renormalised_delta_sph_leaves_smooth_fields_alone() {
         "{hq_in} vs {expect}"
     );
     assert!(rq_in < 0.02 * hq_in, "quadratic inside: {rq_in} vs {hq_in}");
-    assert!(inside_err < 1e-2, "d rho/dx inside: {inside_err}");
-    assert_eq!(at_walls, wall_rows.len(), "the wall rows' gradient");
+    assert!(
+        hl_w > 0.1 * expect,
+        "the hydrostatic form at the walls: {hl_w}"
+    );
+    assert!(rl_w < 0.02 * hl_w, "linear at the walls: {rl_w} vs {hl_w}");
+    assert!(slope_err < 1e-2, "d rho/dx: {slope_err}");
 }

@@ -8,13 +8,16 @@
 //! (the two particles' mean G), leaves every smooth field alone to O(h^2): the hydrostatic
 //! profile and a consolidating layer's excess pore pressure alike. With the hydrostatic form
 //! the consolidation's pore pressure was diffused as by a second permeability
-//! delta h gamma_w / (rho0 c0) (docs/model.md). Where the support is not nearly full (M's
-//! smaller eigenvalue below `kernel::DELTA_RENORMALISED_MIN`: next to a wall or the free
-//! surface, or with few water neighbours) G is the hydrostatic gradient, so that the
-//! diffusion there is the hydrostatic form's, which damps the boundary rows' errors.
+//! delta h gamma_w / (rho0 c0) (docs/model.md). Where M is too ill-conditioned to invert
+//! (`kernel::gradient_correctable`: a particle with few water neighbours, a splash) G is the
+//! hydrostatic gradient, so that the diffusion there is the hydrostatic form's. Keeping the
+//! hydrostatic form in the two rows next to walls and the free surface as well (M's smaller
+//! eigenvalue below 0.9) was measured and dropped: where the two forms meet, a pair's mean G
+//! mixes them and a non-hydrostatic linear field gets a spurious source (steady seepage at
+//! k = 1e-5 m/s read -7.5 % of k i instead of -3.5 %, the quick condition -13.6 %).
 
 use super::Rates;
-use crate::physics::kernel::{gradient_correction, smallest_eigenvalue, DELTA_RENORMALISED_MIN};
+use crate::physics::kernel::{gradient_correctable, gradient_correction};
 use crate::physics::{Params, KIND_WATER};
 use crate::solver::grid::Grid;
 use crate::state::State;
@@ -48,7 +51,7 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> Vec2 {
             s += g * (vol * (st.rho[j] - rho_i));
         }
     });
-    if smallest_eigenvalue(m) < DELTA_RENORMALISED_MIN {
+    if !gradient_correctable(m) {
         return hydrostatic_gradient(p);
     }
     let inv = gradient_correction(m);

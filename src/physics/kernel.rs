@@ -64,28 +64,12 @@ pub const GRADIENT_CORRECTION_MIN: f32 = 0.25;
 /// This says whether M is inverted: its smaller eigenvalue at least `GRADIENT_CORRECTION_MIN`.
 #[inline]
 pub fn gradient_correctable(m: [f32; 4]) -> bool {
-    smallest_eigenvalue(m) >= GRADIENT_CORRECTION_MIN
-}
-
-/// The smaller eigenvalue of M's symmetric part: 0.997 for a full support at h = 1.5 dx on
-/// the lattice, 0.84 one row from a wall or a free surface and 0.50 at the row next to it.
-#[inline]
-pub fn smallest_eigenvalue(m: [f32; 4]) -> f32 {
     let half_tr = 0.5 * (m[0] + m[3]);
     let off = 0.5 * (m[1] + m[2]);
     let half_diff = 0.5 * (m[0] - m[3]);
-    half_tr - (half_diff * half_diff + off * off).sqrt()
+    let lambda_min = half_tr - (half_diff * half_diff + off * off).sqrt();
+    lambda_min >= GRADIENT_CORRECTION_MIN
 }
-
-/// The smallest eigenvalue of the water's M (`cpu::density_gradient`) at which the delta-SPH
-/// takes the renormalised form: a nearly full support. Where a wall or the free surface
-/// truncates it (the two rows next to them at h = 1.5 dx) the renormalised gradient
-/// extrapolates the boundary rows' own density error and leaves it undamped: in
-/// `cases/consolidation.toml` at dx = 2.5 mm a mode at the undrained floor (water pressure
-/// -230 Pa at the floor row, +300 Pa at 1.4 cm, the soil moving into the floor at 10 mm/s)
-/// grew from t = 0.2 s with the renormalised form there, not with the hydrostatic form
-/// there (0.5 mm/s at 0.45 s).
-pub const DELTA_RENORMALISED_MIN: f32 = 0.9;
 
 /// M^-1 ([xx, xy, yx, yy]) where `gradient_correctable(m)`.
 #[inline]
