@@ -13,16 +13,15 @@
 //!   integrate(Kick, k -> o)
 //! and y^{n+1} is in set o. With `run.drag = "implicit"` the drag pass follows each momentum
 //! (`gpu::drag`): on set k's own velocities in the predictor, on set k's (v^n, the start) in
-//! the corrector, on the half kick in k in the leapfrog (`groups::RateGroups`).
-//! The gate (`util::ParticlePass`) keeps the carried rates through
-//! the dt = 0 steps a batch records past its target. Every bind group is built once. Steps are recorded in batches
-//! into one command encoder; between batches only the 64-byte clock is read back, and the
-//! particle state only when the run loop asks for it (output times), through reused staging
-//! buffers. The non-finite / left-the-tank check runs on each read-back state.
-//!
-//! `driver` implements `Solver` on top of this schedule; `readback` holds the state
-//! read-backs, the restore from a checkpoint and the per-pass timing; `groups` the bind
-//! groups of the rate passes.
+//! the corrector, on the half kick in k in the leapfrog (`groups::RateGroups`); with the
+//! renormalised delta-SPH the density gradient pass precedes each density pass. The gate
+//! (`util::ParticlePass`) keeps the carried rates through the dt = 0 steps a batch records
+//! past its target. Every bind group is built once. Steps are recorded in batches into one
+//! command encoder; between batches only the 64-byte clock is read back, and the particle
+//! state only when the run loop asks for it (output times), through reused staging buffers.
+//! The non-finite / left-the-tank check runs on each read-back state. `driver` implements
+//! `Solver` on top of this schedule; `readback` holds the state read-backs, the restore from
+//! a checkpoint and the per-pass timing; `groups` the bind groups of the rate passes.
 //!
 //! Particles are not reordered on the GPU (the CPU reorders them into cell order every 50
 //! steps for cache locality), so GPU index = particle id. The two sets share one kind
