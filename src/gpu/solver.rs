@@ -22,7 +22,6 @@
 //! The non-finite / left-the-tank check runs on each read-back state. `driver` implements
 //! `Solver` on top of this schedule; `readback` holds the state read-backs, the restore from
 //! a checkpoint and the per-pass timing; `groups` the bind groups of the rate passes.
-//!
 //! Particles are not reordered on the GPU (the CPU reorders them into cell order every 50
 //! steps for cache locality), so GPU index = particle id. The two sets share one kind
 //! buffer: only the inflow pass changes kinds, at the start of a step.
@@ -30,8 +29,6 @@
 mod driver;
 mod groups;
 mod readback;
-
-use groups::RateGroups;
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::context::{ContextOptions, GpuContext, GpuError, Requirements};
@@ -48,11 +45,10 @@ use super::stress::StressRate;
 use super::timestep::{Clock, TimeStep};
 use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
-use crate::solver::{flow, InflowState};
-use crate::solver::{is_filter_step, leapfrog, renormalised_delta};
-use crate::solver::{phases, StepError};
-
+use crate::solver::InflowState;
+use crate::solver::{flow, is_filter_step, leapfrog, phases, renormalised_delta, StepError};
 use crate::state::State;
+use groups::RateGroups;
 
 /// Most steps recorded into one command buffer.
 pub const MAX_BATCH: u64 = 64;
