@@ -34,7 +34,9 @@
 // delta-SPH diffusion of one water pair about a linear profile (cpu::density::delta_diffusion):
 // the hydrostatic one, or that of the pair's mean renormalised gradient g_mean;
 // d = x_i - x_j, grad_i W_ij = f d.
-fn delta_diffusion(rho_i: f32, rho_j: f32, g_mean: vec2<f32>, d: vec2<f32>, r2: f32, f: f32, p: Params) -> f32 {
+fn delta_diffusion(
+    rho_i: f32, rho_j: f32, g_mean: vec2<f32>, d: vec2<f32>, r2: f32, f: f32, p: Params,
+) -> f32 {
     var psi = 0.0;
     if p.delta_form == DELTA_RENORMALISED {
         psi = rho_i - rho_j - (g_mean.x * d.x + g_mean.y * d.y);

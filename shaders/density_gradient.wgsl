@@ -1,7 +1,8 @@
 // The water's renormalised density gradient, the same computation and neighbour order as
 // cpu::density_gradient::density_gradient (Antuono et al. 2010), for the delta-SPH of
 // water.delta_form = "renormalised" (density.wgsl):
-//   G_i = M_i^-1 sum_j V_j (rho_j - rho_i) grad_i W_ij, M_i = -sum_j V_j (x_i - x_j) (x) grad_i W_ij
+//   G_i = M_i^-1 sum_j V_j (rho_j - rho_i) grad_i W_ij,
+//   M_i = -sum_j V_j (x_i - x_j) (x) grad_i W_ij
 // over the water neighbours; the hydrostatic gradient where M is not invertible
 // (gradient_correctable), zero at every other kind.
 
@@ -56,7 +57,8 @@ fn density_gradient(
         }
     }
     if !gradient_correctable(m) {
-        grad_rho_out[i] = vec2<f32>(0.0, -params.rho0_w * params.gravity / (params.c_w * params.c_w));
+        let c2 = params.c_w * params.c_w;
+        grad_rho_out[i] = vec2<f32>(0.0, -params.rho0_w * params.gravity / c2);
         return;
     }
     let inv = gradient_correction(m);

@@ -2,8 +2,8 @@
 //!
 //! - Continuity (eq. 13): D rho_i / Dt = sum_j m_j (u_i - u_j) . grad_i W_ij over the
 //!   particle's own phase and its walls (u = 0, mass of the particle's phase), plus the
-//!   delta-SPH diffusion between water particles (`delta_diffusion`); u is the velocity the particles move with
-//!   (the transport velocity for water, `solver::transport`; v for soil).
+//!   delta-SPH diffusion between water particles (`delta_diffusion`); u is the velocity the
+//!   particles move with (the transport velocity for water, `solver::transport`; v for soil).
 //! - Velocity gradient for the strain and rotation rates (eqs. 21-24) and the viscous stress
 //!   (eq. 15): grad v_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m_j / rho_j, over the
 //!   same neighbours (walls mirror the particle's volume; the soil's volumes are m/rho_kin,

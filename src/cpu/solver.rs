@@ -106,7 +106,11 @@ impl CpuSolver {
             t0.elapsed().as_secs_f64() / reps as f64
         };
         let t_grid = timed(&mut || grid.build(&st.pos, &st.kind, &p));
-        let t_gradient = timed(&mut || density_gradient::density_gradient(st, grid, &p, rates));
+        let t_gradient = if renormalised_delta(&p) {
+            timed(&mut || density_gradient::density_gradient(st, grid, &p, rates))
+        } else {
+            0.0
+        };
         let t_density = timed(&mut || density::density_strain_rate(st, grid, &p, rates));
         let t_stress = timed(&mut || stress::stress_rate(st, &p, rates));
         let t_momentum = timed(&mut || momentum::momentum(st, &st.vel, grid, &p, rates));
