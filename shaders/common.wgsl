@@ -79,14 +79,6 @@ struct Params {
 const DRAG_EXPLICIT: u32 = 0u;
 const DRAG_IMPLICIT: u32 = 1u;
 
-// Params::soil_gradient (physics::SOIL_GRADIENT_CORRECTED): density.wgsl corrects the free
-// soil's kernel gradient.
-const SOIL_GRADIENT_CORRECTED: u32 = 1u;
-
-// Params::delta_form (physics::DELTA_RENORMALISED): density.wgsl diffuses the water's density
-// about the linear profile of density_gradient.wgsl's gradient.
-const DELTA_RENORMALISED: u32 = 1u;
-
 // x bit for bit, as a value the shader compiler cannot see through. Mesa's llvmpipe (lavapipe
 // and GL) reorders floating-point sums, (a + b) + c -> (a + c) + b, and factors a*b + a*c into
 // a*(b + c), on operations not marked exact (naga marks none); that rounds differently from

@@ -7,6 +7,12 @@
 //   pore_p = Shepard average of the water pressure around a soil particle
 //   transport = [n, v_s.x, v_s.y, f/n_soil] at a water particle (solver::transport)
 
+// Params::soil_gradient (physics::SOIL_GRADIENT_CORRECTED): the free soil's kernel gradient
+// corrected; Params::delta_form (physics::DELTA_RENORMALISED): the water's density diffused
+// about the linear profile of density_gradient.wgsl's gradient. Only this pass reads them.
+const SOIL_GRADIENT_CORRECTED: u32 = 1u;
+const DELTA_RENORMALISED: u32 = 1u;
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
 // (v, u): the velocity and the transport velocity (solver::transport).

@@ -18,6 +18,13 @@
 // The gate (gpu::util::ParticlePass): with dt = 0 the pass writes nothing.
 @group(0) @binding(7) var<uniform> gate: Clock;
 
+// The hydrostatic density gradient d rho / dy = -rho0 g / c0^2
+// (cpu::density_gradient::hydrostatic_gradient).
+fn hydrostatic_gradient(p: Params) -> vec2<f32> {
+    let c2 = p.c_w * p.c_w;
+    return vec2<f32>(0.0, -p.rho0_w * p.gravity / c2);
+}
+
 @compute @workgroup_size(WG_SIZE)
 fn density_gradient(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -57,8 +64,7 @@ fn density_gradient(
         }
     }
     if !gradient_correctable(m) {
-        let c2 = params.c_w * params.c_w;
-        grad_rho_out[i] = vec2<f32>(0.0, -params.rho0_w * params.gravity / c2);
+        grad_rho_out[i] = hydrostatic_gradient(params);
         return;
     }
     let inv = gradient_correction(m);

@@ -594,6 +594,13 @@ fn integers_are_accepted_where_floats_are_expected() {
         "\"bonet_lok\"",
         "must be \"corrected\" or \"plain\"",
     );
+    assert_valid(&set("water.delta_form", "\"renormalised\""));
+    assert_bad(
+        &set("water.delta_form", "\"antuono\""),
+        "water.delta_form",
+        "\"antuono\"",
+        "must be \"hydrostatic\" or \"renormalised\"",
+    );
     assert_valid(&set("soil.walls", "\"free_slip\""));
     assert_bad(
         &set("soil.walls", "\"slip\""),

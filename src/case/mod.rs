@@ -5,6 +5,7 @@
 //! the particles (`geometry`) and the surface load (`load`).
 
 mod bulk;
+mod defaults;
 pub mod derive;
 pub mod geometry;
 pub mod load;

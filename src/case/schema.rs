@@ -3,6 +3,7 @@
 //! misspelt key is an error rather than a silently ignored default.
 
 pub use super::bulk::BulkModulus;
+use super::defaults::*;
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -321,87 +322,4 @@ pub struct Diagnostics {
     /// of each side of the sheet pile when there is one, none otherwise.
     #[serde(default, deserialize_with = "opt_pair")]
     pub level_probes: Option<[f64; 2]>,
-}
-
-fn default_failure_uplift() -> f64 {
-    0.5
-}
-fn default_failure_sustain() -> f64 {
-    0.1
-}
-fn default_gravity() -> f64 {
-    9.81
-}
-fn default_h_over_dx() -> f64 {
-    1.5
-}
-fn default_boundary_layers() -> u32 {
-    3
-}
-fn default_water_density() -> f64 {
-    1000.0
-}
-fn default_water_viscosity() -> f64 {
-    1.0e-3
-}
-fn default_tait_exponent() -> f64 {
-    7.0
-}
-fn default_speed_factor() -> f64 {
-    10.0
-}
-fn default_water_alpha() -> f64 {
-    0.05
-}
-fn default_delta() -> f64 {
-    0.1
-}
-fn default_delta_form() -> String {
-    "hydrostatic".into()
-}
-fn default_porosity() -> f64 {
-    0.35
-}
-fn default_permeability() -> f64 {
-    5.0e-4
-}
-fn default_bulk_modulus() -> BulkModulus {
-    BulkModulus::Named("elastic".into())
-}
-fn one() -> f64 {
-    1.0
-}
-fn default_soil_alpha() -> f64 {
-    0.1
-}
-fn default_soil_beta() -> f64 {
-    0.1
-}
-fn default_coupling() -> String {
-    "mixture".into()
-}
-fn default_permeability_law() -> String {
-    "constant".into()
-}
-fn default_soil_gradient() -> String {
-    "plain".into()
-}
-
-fn default_soil_walls() -> String {
-    "no_slip".into()
-}
-fn default_output_interval() -> f64 {
-    0.01
-}
-fn default_integrator() -> String {
-    "leapfrog".into()
-}
-fn default_drag() -> String {
-    "explicit".into()
-}
-fn default_cfl() -> f64 {
-    0.2
-}
-fn default_max_particles() -> u64 {
-    4_000_000
 }

@@ -83,6 +83,12 @@ fn particle(
         st.vel[i],
         st.vel_adv[i],
     );
+    // The particle's own density gradient (`cpu::density_gradient`), read once.
+    let grad_rho_i = if water && p.delta_form == DELTA_RENORMALISED {
+        grad_rho[i]
+    } else {
+        Vec2::ZERO
+    };
     let mut drho = 0.0f32;
     let mut l = [0.0f32; 4];
     let mut pw_sum = 0.0f32;
@@ -120,7 +126,7 @@ fn particle(
             drho -= mass * du.dot(g);
             if same && water && p.delta_w > 0.0 {
                 let g_mean = if p.delta_form == DELTA_RENORMALISED {
-                    0.5 * (grad_rho[i] + grad_rho[j])
+                    0.5 * (grad_rho_i + grad_rho[j])
                 } else {
                     Vec2::ZERO
                 };

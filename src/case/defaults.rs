@@ -1,0 +1,87 @@
+//! The defaults of the case file's optional fields (`schema`'s `#[serde(default = ...)]`),
+//! one function per default, each documented with its field in docs/case-format.md.
+
+use super::BulkModulus;
+
+pub(super) fn default_failure_uplift() -> f64 {
+    0.5
+}
+pub(super) fn default_failure_sustain() -> f64 {
+    0.1
+}
+pub(super) fn default_gravity() -> f64 {
+    9.81
+}
+pub(super) fn default_h_over_dx() -> f64 {
+    1.5
+}
+pub(super) fn default_boundary_layers() -> u32 {
+    3
+}
+pub(super) fn default_water_density() -> f64 {
+    1000.0
+}
+pub(super) fn default_water_viscosity() -> f64 {
+    1.0e-3
+}
+pub(super) fn default_tait_exponent() -> f64 {
+    7.0
+}
+pub(super) fn default_speed_factor() -> f64 {
+    10.0
+}
+pub(super) fn default_water_alpha() -> f64 {
+    0.05
+}
+pub(super) fn default_delta() -> f64 {
+    0.1
+}
+pub(super) fn default_delta_form() -> String {
+    "hydrostatic".into()
+}
+pub(super) fn default_porosity() -> f64 {
+    0.35
+}
+pub(super) fn default_permeability() -> f64 {
+    5.0e-4
+}
+pub(super) fn default_bulk_modulus() -> BulkModulus {
+    BulkModulus::Named("elastic".into())
+}
+pub(super) fn one() -> f64 {
+    1.0
+}
+pub(super) fn default_soil_alpha() -> f64 {
+    0.1
+}
+pub(super) fn default_soil_beta() -> f64 {
+    0.1
+}
+pub(super) fn default_coupling() -> String {
+    "mixture".into()
+}
+pub(super) fn default_permeability_law() -> String {
+    "constant".into()
+}
+pub(super) fn default_soil_gradient() -> String {
+    "plain".into()
+}
+
+pub(super) fn default_soil_walls() -> String {
+    "no_slip".into()
+}
+pub(super) fn default_output_interval() -> f64 {
+    0.01
+}
+pub(super) fn default_integrator() -> String {
+    "leapfrog".into()
+}
+pub(super) fn default_drag() -> String {
+    "explicit".into()
+}
+pub(super) fn default_cfl() -> f64 {
+    0.2
+}
+pub(super) fn default_max_particles() -> u64 {
+    4_000_000
+}
