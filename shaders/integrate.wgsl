@@ -7,6 +7,9 @@
 //               phi^n + dt/2 F^n at x^{n+1} written back into the start state
 //               (cpu::integrate::keep_half), no EOS, no caps
 //   kick:       phi^{n+1} = phi^{n+1/2} + dt/2 F*, from the half kick; x stays
+//   staggered leapfrog: drift v^{n+1/2} = v^n + dt/2 a^n, x^{n+1} = x^n + dt u(v^{n+1/2});
+//               update phi^{n+1} = phi^n + dt F for phi in (rho, S); staggered kick
+//               v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}
 // for phi in (v, rho, S); u the velocity a particle moves with (for water its transport
 // velocity, solver::transport; vel holds (v, u)). Reads the start state y^n and the rates,
 // writes the out state (ping-pong). Walls, pile and held soil keep their start fields (copied, so that the out
@@ -21,7 +24,8 @@
 // kick-drift x^{n+1}'s with the half kick's density residuals, the kick the final density's.
 
 struct Stage {
-    // 0: predictor, 1: corrector, 2: kick-drift, 3: kick (solver::Stage).
+    // 0: predictor, 1: corrector, 2: kick-drift, 3: kick, 4: drift, 5: update,
+    // 6: staggered kick (solver::Stage).
     stage: u32,
     _pad0: u32,
     _pad1: u32,
@@ -32,6 +36,9 @@ const STAGE_PREDICTOR: u32 = 0u;
 const STAGE_CORRECTOR: u32 = 1u;
 const STAGE_KICK_DRIFT: u32 = 2u;
 const STAGE_KICK: u32 = 3u;
+const STAGE_DRIFT: u32 = 4u;
+const STAGE_UPDATE: u32 = 5u;
+const STAGE_STAGGERED_KICK: u32 = 6u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> stage: Stage;
@@ -115,6 +122,26 @@ fn integrate(
             rho_k = k1.x;
             lo = vec4<f32>(ln.xy, r1.y, k1.y);
             s = stress_n[i] + half * ds;
+        } else if stage.stage == STAGE_DRIFT {
+            // x^{n+1} on v^{n+1/2}; rho, rho_kin and S stay at step n.
+            v = vu_n.xy + a * half;
+            let dx = transport_velocity(v, t) * dt;
+            let x1 = compensated_add(pos_n[i].x, dx.x, ln.x);
+            let y1 = compensated_add(pos_n[i].y, dx.y, ln.y);
+            x = vec2<f32>(x1.x, y1.x);
+            lo = vec4<f32>(x1.y, y1.y, ln.zw);
+        } else if stage.stage == STAGE_UPDATE {
+            // phi^{n+1} = phi^n + dt F(x^{n+1}, v^{n+1/2}); x and v stay.
+            let r1 = compensated_add(rr_n.x, dt * dr, ln.z);
+            let k1 = compensated_add(rr_n.y, dt * dr, ln.w);
+            rho = r1.x;
+            rho_k = k1.x;
+            lo = vec4<f32>(ln.xy, r1.y, k1.y);
+            s = stress_n[i] + dt * ds;
+        } else if stage.stage == STAGE_STAGGERED_KICK {
+            // v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the rest is final.
+            v = vu_n.xy + a * half;
+            lo = ln;
         } else {
             let v_half = vu_n.xy + a * half;
             let dx = transport_velocity(v_half, t) * dt;
@@ -150,7 +177,8 @@ fn integrate(
         }
         if capped != rho {
             rho = capped;
-            if stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK {
+            if stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK
+                || stage.stage == STAGE_UPDATE {
                 // The capped value is exact: its residual goes (the kick-drift's residual
                 // is the half kick's, which takes no cap).
                 lo.z = 0.0;
@@ -159,7 +187,9 @@ fn integrate(
         if stage.stage != STAGE_PREDICTOR {
             residual[i] = lo;
         }
-        if (stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK) && is_soil_phase(k) {
+        let last = stage.stage == STAGE_CORRECTOR || stage.stage == STAGE_KICK
+            || stage.stage == STAGE_STAGGERED_KICK;
+        if last && is_soil_phase(k) {
             let k_new = erosion_step(k, rho, drho_seep[i].y, params);
             if k_new != k {
                 kind[i] = k_new;

@@ -610,11 +610,12 @@ fn integers_are_accepted_where_floats_are_expected() {
     );
     assert_valid(&set("run.integrator", "\"leapfrog\""));
     assert_valid(&set("run.integrator", "\"predictor_corrector\""));
+    assert_valid(&set("run.integrator", "\"staggered\""));
     assert_bad(
         &set("run.integrator", "\"verlet\""),
         "run.integrator",
         "\"verlet\"",
-        "must be \"predictor_corrector\" or \"leapfrog\"",
+        "must be \"predictor_corrector\", \"leapfrog\" or \"staggered\"",
     );
     assert_valid(&set("run.drag", "\"implicit\""));
     assert_valid(&set("run.drag", "\"explicit\""));

@@ -67,6 +67,8 @@ fn setup_with(name: &str, leapfrog: bool) -> (Params, State, f64) {
 #[derive(Clone, Copy)]
 struct Scheme {
     leapfrog: bool,
+    /// The staggered leapfrog (`run.integrator = "staggered"`) instead of `leapfrog`'s.
+    staggered: bool,
     implicit_drag: bool,
     /// `water.delta_form = "renormalised"` (the density gradient pass before each density).
     renormalised_delta: bool,
@@ -74,11 +76,13 @@ struct Scheme {
 
 const PC: Scheme = Scheme {
     leapfrog: false,
+    staggered: false,
     implicit_drag: false,
     renormalised_delta: false,
 };
 const LEAPFROG: Scheme = Scheme {
     leapfrog: true,
+    staggered: false,
     implicit_drag: false,
     renormalised_delta: false,
 };
@@ -86,6 +90,9 @@ const LEAPFROG: Scheme = Scheme {
 /// Both solvers from the same initial state of a case.
 fn both(name: &str, scheme: Scheme) -> (CpuSolver, GpuSolver, Params, f64) {
     let (mut params, state, dx) = setup_with(name, scheme.leapfrog);
+    if scheme.staggered {
+        params.integrator = seepsph::physics::INTEGRATOR_STAGGERED;
+    }
     if scheme.implicit_drag {
         params.drag = DRAG_IMPLICIT;
     }
@@ -499,6 +506,7 @@ fn one_step_with_the_implicit_drag_matches_cpu_kodaka() {
             "kodaka2001.toml",
             Scheme {
                 leapfrog,
+                staggered: false,
                 implicit_drag: true,
                 renormalised_delta: false,
             },
@@ -513,6 +521,7 @@ fn one_step_with_the_renormalised_delta_matches_cpu_kodaka() {
     for leapfrog in [false, true] {
         let scheme = Scheme {
             leapfrog,
+            staggered: false,
             implicit_drag: false,
             renormalised_delta: true,
         };
@@ -524,8 +533,42 @@ fn one_step_with_the_renormalised_delta_matches_cpu_kodaka() {
 fn two_hundred_leapfrog_steps_with_the_renormalised_delta_kodaka() {
     let scheme = Scheme {
         leapfrog: true,
+        staggered: false,
         implicit_drag: false,
         renormalised_delta: true,
+    };
+    many_steps("kodaka2001.toml", 200, scheme);
+}
+
+const STAGGERED: Scheme = Scheme {
+    leapfrog: true,
+    staggered: true,
+    implicit_drag: false,
+    renormalised_delta: false,
+};
+
+/// The staggered leapfrog (`gpu::solver::leapfrog`): its drift, update and kick, the
+/// momentum of one set on the other's grid; with the implicit drag and the renormalised
+/// delta-SPH too.
+#[test]
+fn one_staggered_step_matches_cpu_kodaka() {
+    one_step("kodaka2001.toml", STAGGERED);
+    for (implicit_drag, renormalised_delta) in [(true, false), (false, true)] {
+        let scheme = Scheme {
+            implicit_drag,
+            renormalised_delta,
+            ..STAGGERED
+        };
+        one_step("kodaka2001.toml", scheme);
+    }
+}
+
+#[test]
+fn two_hundred_staggered_steps_dam_break_and_kodaka() {
+    many_steps("dam_break.toml", 200, STAGGERED);
+    let scheme = Scheme {
+        implicit_drag: true,
+        ..STAGGERED
     };
     many_steps("kodaka2001.toml", 200, scheme);
 }
@@ -538,6 +581,7 @@ fn two_hundred_steps_with_the_implicit_drag_kodaka() {
             200,
             Scheme {
                 leapfrog,
+                staggered: false,
                 implicit_drag: true,
                 renormalised_delta: false,
             },

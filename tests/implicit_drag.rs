@@ -171,11 +171,15 @@ fn the_leapfrog_relaxes_a_pair_by_the_exponential_per_step() {
 /// A held layer (kind grid) at k = 1e-6 m/s full of water at zero pressure: only gravity
 /// drives it, i = 1 through the layer. Stepped at the CFL step (x = Lambda tau is about 200),
 /// its flux is k i within 5 % from the first step on under the predictor-corrector, from the
-/// second under the leapfrog (its first half kick takes F(y^0), the rate at rest, so the first
-/// step's flux is 0.74 k i; measured).
+/// second under the leapfrog and the staggered leapfrog (their first half kick takes F(y^0),
+/// the rate at rest, so the first step's flux is 0.74 k i; measured).
 #[test]
 fn a_column_at_k_1e_6_carries_darcys_flux_at_the_cfl_step() {
-    for (integrator, first) in [("predictor_corrector", 1), ("leapfrog", 2)] {
+    for (integrator, first) in [
+        ("predictor_corrector", 1),
+        ("leapfrog", 2),
+        ("staggered", 2),
+    ] {
         darcy_at_k_1e_6(integrator, first);
     }
 }

@@ -219,6 +219,14 @@ fn predictor_corrector_resume_is_bit_identical_on_both_backends() {
     resume_is_exact("gpu", 100, &pc);
 }
 
+/// The staggered leapfrog carries the same rates as the leapfrog.
+#[test]
+fn staggered_resume_is_bit_identical_on_both_backends() {
+    let staggered = ["--set", "run.integrator=staggered"];
+    resume_is_exact("cpu", 170, &staggered);
+    resume_is_exact("gpu", 100, &staggered);
+}
+
 /// A checkpoint from before the leapfrog became the default (its run options name no
 /// integrator, its case text has no `run.integrator`) ran the predictor-corrector: it
 /// resumes with it, bit-identical to an uninterrupted predictor-corrector run, and its

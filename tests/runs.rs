@@ -14,14 +14,17 @@ fn solver_for(text: &str) -> (case::CaseFile, CpuSolver) {
     (c, CpuSolver::new(s.params, s.state))
 }
 
-#[test]
-fn hydrostatic_column_stays_at_rest() {
-    let text = std::fs::read_to_string("cases/hydrostatic.toml").unwrap();
+/// The hydrostatic case with `run` lines added, run to 0.3 s: (max speed / sqrt(gH),
+/// relative L2 pressure error below the top three layers), or the step's error.
+fn column_at_rest(run: &str) -> Result<(f64, f64), String> {
+    let text = std::fs::read_to_string("cases/hydrostatic.toml")
+        .unwrap()
+        .replace("[run]", &format!("[run]\n{run}"));
     let (c, mut solver) = solver_for(&text);
     let depth = c.water_depth();
     let g = c.gravity;
     while solver.time < 0.3 {
-        solver.step(1.0).unwrap();
+        solver.step(1.0).map_err(|e| e.to_string())?;
     }
     let st = solver.state.by_id();
     let p = solver.params;
@@ -32,10 +35,9 @@ fn hydrostatic_column_stays_at_rest() {
         }
         let x = st.pos[i];
         // No particle through a wall: every water particle is inside the tank interior.
-        assert!(
-            x.x > 0.0 && x.x < c.tank.width as f32 && x.y > 0.0,
-            "water particle {i} at {x} is outside the tank"
-        );
+        if !(x.x > 0.0 && x.x < c.tank.width as f32 && x.y > 0.0) {
+            return Err(format!("water particle {i} at {x} is outside the tank"));
+        }
         vmax = vmax.max(st.vel[i].length() as f64);
         let y = x.y as f64;
         if y < depth - 3.0 * c.resolution.dx {
@@ -44,13 +46,33 @@ fn hydrostatic_column_stays_at_rest() {
             n2 += want * want;
         }
     }
-    let scale = (g * depth).sqrt();
-    assert!(
-        vmax < 0.01 * scale,
-        "max speed {vmax} m/s against sqrt(gH) = {scale}"
-    );
-    let l2 = (e2 / n2).sqrt();
+    Ok((vmax / (g * depth).sqrt(), (e2 / n2).sqrt()))
+}
+
+#[test]
+fn hydrostatic_column_stays_at_rest() {
+    let (v, l2) = column_at_rest("").unwrap();
+    assert!(v < 0.01, "max speed {v} sqrt(gH)");
     assert!(l2 < 0.03, "relative L2 pressure error {l2}");
+}
+
+/// The staggered leapfrog integrates a sound wave by Stormer-Verlet, which does not grow
+/// below omega dt = 2; the leapfrog's grows by about 0.4 (omega dt)^4 per step and must be
+/// damped (docs/model.md "Time integration"). At cfl 0.8 the column stays at rest under the
+/// staggered leapfrog and not under the leapfrog (which blew up at step 73 in `validate
+/// hydrostatic --cfl 0.8`): the control that this test runs the scheme it names.
+#[test]
+fn the_staggered_leapfrog_holds_a_column_at_rest_at_cfl_0_8() {
+    let (v, l2) = column_at_rest("cfl = 0.8\nintegrator = \"staggered\"").unwrap();
+    eprintln!("staggered, cfl 0.8: max speed {v:.2e} sqrt(gH), pressure error {l2:.4}");
+    assert!(v < 0.01, "max speed {v} sqrt(gH)");
+    assert!(l2 < 0.03, "relative L2 pressure error {l2}");
+    let leapfrog = column_at_rest("cfl = 0.8\nintegrator = \"leapfrog\"");
+    eprintln!("leapfrog, cfl 0.8: {leapfrog:?}");
+    assert!(
+        !matches!(leapfrog, Ok((v, l2)) if v < 0.01 && l2 < 0.03),
+        "the leapfrog held the column at cfl 0.8 too: {leapfrog:?}"
+    );
 }
 
 #[test]

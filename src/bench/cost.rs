@@ -15,7 +15,7 @@
 use crate::physics::Params;
 use crate::solver::flow;
 use crate::solver::grid::Census;
-use crate::solver::{leapfrog, passes, renormalised_delta};
+use crate::solver::{leapfrog, passes, renormalised_delta, staggered};
 use serde::Serialize;
 
 /// One pass of a step in the model.
@@ -133,9 +133,10 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                 ([own, scan + nb(&DENSITY_NB) + nb_g], 1, 0)
             }
             "stress_rate" => ([ns * 36.0 + (n - ns) * 4.0 + n * 16.0, 0.0], 1, 0),
-            // The leapfrog's evaluation binds the half kick's velocities apart (+16 B).
+            // The leapfrog's evaluation binds the half kick's velocities apart (+16 B; the
+            // staggered leapfrog's momentum reads its own).
             "momentum" => {
-                let extra = if lf { 16.0 } else { 0.0 };
+                let extra = if lf && !staggered(p) { 16.0 } else { 0.0 };
                 // A soil particle also reads its pos0 (the surface load's rows): 8 B.
                 let own = nw * (68.0 + extra) + ns * (64.0 + extra) + other * 4.0 + n * 16.0;
                 ([own, scan + nb(&MOMENTUM_NB)], 1, 0)

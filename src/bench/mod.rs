@@ -105,7 +105,9 @@ pub fn measure(
         steps: done,
         wall_s,
         particle_steps_per_s: particles as f64 * done as f64 / wall_s,
-        integrator: if crate::solver::leapfrog(p) {
+        integrator: if crate::solver::staggered(p) {
+            "staggered"
+        } else if crate::solver::leapfrog(p) {
             "leapfrog"
         } else {
             "predictor_corrector"

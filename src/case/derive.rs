@@ -6,8 +6,9 @@ use super::{BulkModulus, CaseFile};
 use crate::physics::{
     drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER,
     DELTA_HYDROSTATIC, DELTA_RENORMALISED, DRAG_EXPLICIT, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG,
-    INTEGRATOR_PREDICTOR_CORRECTOR, PERMEABILITY_CONSTANT, PERMEABILITY_KOZENY_CARMAN,
-    SOIL_GRADIENT_CORRECTED, SOIL_GRADIENT_PLAIN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
+    INTEGRATOR_PREDICTOR_CORRECTOR, INTEGRATOR_STAGGERED, PERMEABILITY_CONSTANT,
+    PERMEABILITY_KOZENY_CARMAN, SOIL_GRADIENT_CORRECTED, SOIL_GRADIENT_PLAIN, SOIL_WALLS_FREE_SLIP,
+    SOIL_WALLS_NO_SLIP,
 };
 use bytemuck::Zeroable;
 
@@ -159,10 +160,10 @@ impl Params {
         p.n_particles = n_particles;
         p.gravity = case.gravity as f32;
         p.cfl = case.run.cfl as f32;
-        p.integrator = if case.run.integrator == "leapfrog" {
-            INTEGRATOR_LEAPFROG
-        } else {
-            INTEGRATOR_PREDICTOR_CORRECTOR
+        p.integrator = match case.run.integrator.as_str() {
+            "leapfrog" => INTEGRATOR_LEAPFROG,
+            "staggered" => INTEGRATOR_STAGGERED,
+            _ => INTEGRATOR_PREDICTOR_CORRECTOR,
         };
         p.drag = if case.run.drag == "implicit" {
             DRAG_IMPLICIT

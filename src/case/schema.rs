@@ -299,8 +299,9 @@ pub struct Run {
     /// Courant number of the CFL time-step limit.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// "leapfrog" (one force evaluation per step, the default since 2026-12-23) or
-    /// "predictor_corrector" (two; the default before).
+    /// "leapfrog" (one force evaluation per step, the default since 2026-12-23),
+    /// "staggered" (one, the density and stress updated on the half-step velocity:
+    /// `solver::schedule`) or "predictor_corrector" (two; the default before).
     #[serde(default = "default_integrator")]
     pub integrator: String,
     /// "explicit" (the drag in the momentum pass; its rate limits dt) or "implicit" (each

@@ -326,11 +326,11 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
     positive("run.output_interval", run.output_interval)?;
     non_negative("run.frame_every", run.frame_every)?;
     in_open("run.cfl", run.cfl, 0.0, 1.0, "")?;
-    if run.integrator != "predictor_corrector" && run.integrator != "leapfrog" {
+    if !["predictor_corrector", "leapfrog", "staggered"].contains(&run.integrator.as_str()) {
         return Err(bad(
             "run.integrator",
             format!("\"{}\"", run.integrator),
-            "must be \"predictor_corrector\" or \"leapfrog\"",
+            "must be \"predictor_corrector\", \"leapfrog\" or \"staggered\"",
         ));
     }
     if run.drag != "explicit" && run.drag != "implicit" {

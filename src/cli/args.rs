@@ -167,7 +167,7 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub fine: bool,
     /// Run every case with this integrator (`run.integrator`; default: as in the case files).
-    #[arg(long, value_parser = ["predictor_corrector", "leapfrog"])]
+    #[arg(long, value_parser = ["predictor_corrector", "leapfrog", "staggered"])]
     pub integrator: Option<String>,
     /// Run every case with this drag (`run.drag`; default: as in the case files; darcy's
     /// k = 1e-5 m/s run is implicit either way).

@@ -86,6 +86,33 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                         s[c] = sn[c] + dt * ds[c];
                     }
                 }
+                Stage::Drift => {
+                    // x^{n+1} on v^{n+1/2}; rho, rho_kin and S stay at step n.
+                    *v = n.vel[i] + a * half;
+                    let dx = transport_velocity(*v, t) * dt;
+                    let (xx, lx) = compensated_add(n.pos[i].x, dx.x, ln[0]);
+                    let (xy, ly) = compensated_add(n.pos[i].y, dx.y, ln[1]);
+                    *x = Vec2::new(xx, xy);
+                    (*rho, *rho_k, *s) = (n.rho[i], n.rho_kin[i], sn);
+                    *lo = [lx, ly, ln[2], ln[3]];
+                }
+                Stage::Update => {
+                    // phi^{n+1} = phi^n + dt F(x^{n+1}, v^{n+1/2}); x and v stay.
+                    (*x, *v) = (n.pos[i], n.vel[i]);
+                    let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
+                    let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
+                    (*rho, *rho_k) = (r1, k1);
+                    *lo = [ln[0], ln[1], lr, lk];
+                    for c in 0..4 {
+                        s[c] = sn[c] + dt * ds[c];
+                    }
+                }
+                Stage::StaggeredKick => {
+                    // v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the rest is final.
+                    *v = n.vel[i] + a * half;
+                    (*x, *rho, *rho_k, *s) = (n.pos[i], n.rho[i], n.rho_kin[i], sn);
+                    *lo = ln;
+                }
                 Stage::Kick => {
                     // From the half kick at x^{n+1}: the position stays.
                     *v = n.vel[i] + a * half;
@@ -114,13 +141,13 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
             };
             if capped != *rho {
                 *rho = capped;
-                if matches!(stage, Stage::Corrector | Stage::Kick) {
+                if matches!(stage, Stage::Corrector | Stage::Kick | Stage::Update) {
                     // The capped value is exact: its residual goes.
                     lo[2] = 0.0;
                 }
             }
         });
-    if stage == Stage::Corrector || stage == Stage::Kick {
+    if matches!(stage, Stage::Corrector | Stage::Kick | Stage::StaggeredKick) {
         // The erosion law at the end of the step, on the final density and the gradient of
         // the corrector's rates.
         out.kind

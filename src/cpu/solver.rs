@@ -10,7 +10,7 @@ use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
     check_state, dt_floor, flow, has_pass, is_filter_step, leapfrog, phases, renormalised_delta,
-    Carried, InflowState, Phases, Stage, StepError, PASSES,
+    staggered, Carried, InflowState, Phases, Stage, StepError, PASSES,
 };
 use crate::state::State;
 use glam::Vec2;
@@ -155,7 +155,9 @@ impl CpuSolver {
                 self.rates.permute(&order);
             }
         }
-        let (dt, capped) = if leapfrog(&p) {
+        let (dt, capped) = if staggered(&p) {
+            self.staggered_stages(dt_cap)?
+        } else if leapfrog(&p) {
             self.leapfrog_stages(dt_cap)?
         } else {
             self.predictor_corrector_stages(dt_cap)?
@@ -265,6 +267,43 @@ impl CpuSolver {
             &p,
             &mut self.state,
         );
+        Ok((dt, capped))
+    }
+
+    /// The staggered leapfrog: y^n and F^n -> y^{n+1} and F^{n+1}, one evaluation of the
+    /// rates, the density and stress updated between the density and momentum passes
+    /// (`solver::schedule`).
+    fn staggered_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let p = self.params;
+        if !self.rates_ready {
+            Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+            self.rates_ready = true;
+        }
+        if is_filter_step(self.steps, &p) {
+            self.grid.build(&self.state.pos, &self.state.kind, &p);
+            filter::soil_filter(&mut self.state, &self.grid, &p);
+        }
+        let (dt, capped) = self.choose_dt(dt_cap)?;
+        // `state` y^n -> Drift -> x^{n+1}, v^{n+1/2}; its rates; Update into `start`; the
+        // momentum there; StaggeredKick back into `state`: y^{n+1} (the GPU's ping-pong).
+        self.start.clone_from(&self.state);
+        let (st, start, grid, rates) = (
+            &mut self.state,
+            &mut self.start,
+            &mut self.grid,
+            &mut self.rates,
+        );
+        integrate::integrate(start, rates, dt, Stage::Drift, &p, st);
+        grid.build(&st.pos, &st.kind, &p);
+        if renormalised_delta(&p) {
+            density_gradient::density_gradient(st, grid, &p, rates);
+        }
+        density::density_strain_rate(st, grid, &p, rates);
+        stress::stress_rate(st, &p, rates);
+        integrate::integrate(st, rates, dt, Stage::Update, &p, start);
+        momentum::momentum(start, &start.vel, grid, &p, rates);
+        drag::drag(start, &start.vel, grid, &p, rates);
+        integrate::integrate(start, rates, dt, Stage::StaggeredKick, &p, st);
         Ok((dt, capped))
     }
 

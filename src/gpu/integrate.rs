@@ -17,12 +17,15 @@ use super::util::{
 pub use crate::solver::Stage;
 
 /// The stages in the order of their WGSL codes (`Stage` uniform: 0 predictor, 1
-/// corrector, 2 kick-drift, 3 kick).
-pub const STAGES: [Stage; 4] = [
+/// corrector, 2 kick-drift, 3 kick, 4 drift, 5 update, 6 staggered kick).
+pub const STAGES: [Stage; 7] = [
     Stage::Predictor,
     Stage::Corrector,
     Stage::KickDrift,
     Stage::Kick,
+    Stage::Drift,
+    Stage::Update,
+    Stage::StaggeredKick,
 ];
 
 fn stage_index(stage: Stage) -> usize {
@@ -31,6 +34,9 @@ fn stage_index(stage: Stage) -> usize {
         Stage::Corrector => 1,
         Stage::KickDrift => 2,
         Stage::Kick => 3,
+        Stage::Drift => 4,
+        Stage::Update => 5,
+        Stage::StaggeredKick => 6,
     }
 }
 
@@ -45,7 +51,7 @@ pub struct Integrate {
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
     /// Stage uniforms, in the order of `STAGES`.
-    pub stages: [wgpu::Buffer; 4],
+    pub stages: [wgpu::Buffer; 7],
 }
 
 /// Storage buffers the pass binds (the most of any pass).

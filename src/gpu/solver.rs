@@ -28,6 +28,7 @@
 
 mod driver;
 mod groups;
+mod leapfrog;
 mod readback;
 
 use super::buffers::{GpuParticles, GpuRates};
@@ -46,7 +47,9 @@ use super::timestep::{Clock, TimeStep};
 use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::InflowState;
-use crate::solver::{flow, is_filter_step, leapfrog, phases, renormalised_delta, StepError};
+use crate::solver::{
+    flow, is_filter_step, leapfrog, phases, renormalised_delta, staggered, StepError,
+};
 use crate::state::State;
 use groups::RateGroups;
 
@@ -84,7 +87,7 @@ pub struct GpuSolver {
     rate_groups: [RateGroups; 2],
     /// integrate bind groups [k][stage, in the order of `STAGES`]: start = set k, out =
     /// set 1 - k.
-    integrate_groups: [[wgpu::BindGroup; 4]; 2],
+    integrate_groups: [[wgpu::BindGroup; 7]; 2],
     /// Leapfrog: the rates hold F^n for the next step (`cpu::CpuSolver`'s twin flag).
     rates_ready: bool,
     /// inflow bind groups [k], acting on set k.
@@ -219,7 +222,12 @@ impl GpuSolver {
     /// momentum, the
     /// implicit drag (on the other set's velocities, the start of the step's, when
     /// `drag_on_start`: `cpu::drag`).
-    fn record_rates(&self, pass: &mut wgpu::ComputePass<'_>, k: usize, drag_on_start: bool) {
+    pub(super) fn record_rates(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        k: usize,
+        drag_on_start: bool,
+    ) {
         let g = &self.rate_groups[k];
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.density_gradient) {
             d.encode(pass, bg, self.n);
@@ -233,7 +241,7 @@ impl GpuSolver {
     }
 
     /// Record the inflow on set k, if the case has one.
-    fn record_inflow(&self, encoder: &mut wgpu::CommandEncoder, k: usize) {
+    pub(super) fn record_inflow(&self, encoder: &mut wgpu::CommandEncoder, k: usize) {
         if let (Some(f), Some(groups)) = (&self.passes.inflow, &self.inflow_groups) {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("inflow"),
@@ -244,7 +252,7 @@ impl GpuSolver {
     }
 
     /// Record the soil filter of set k (its grid built), when `filter`.
-    fn record_filter(&self, encoder: &mut wgpu::CommandEncoder, k: usize, filter: bool) {
+    pub(super) fn record_filter(&self, encoder: &mut wgpu::CommandEncoder, k: usize, filter: bool) {
         if let (true, Some(f), Some(groups)) = (filter, &self.passes.filter, &self.filter_groups) {
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -266,6 +274,10 @@ impl GpuSolver {
         filter: bool,
         prologue: bool,
     ) {
+        if staggered(&self.params) {
+            self.record_staggered_step(encoder, k, filter, prologue);
+            return;
+        }
         if leapfrog(&self.params) {
             self.record_leapfrog_step(encoder, k, filter, prologue);
             return;
@@ -296,61 +308,6 @@ impl GpuSolver {
         self.passes
             .integrate
             .encode(&mut pass, &self.integrate_groups[k][1], self.n);
-    }
-
-    /// The leapfrog's step (module doc).
-    fn record_leapfrog_step(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        k: usize,
-        filter: bool,
-        prologue: bool,
-    ) {
-        let o = 1 - k;
-        self.record_inflow(encoder, k);
-        if prologue {
-            self.grids[k].encode(&self.passes.grid, encoder);
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("leapfrog prologue"),
-                timestamp_writes: None,
-            });
-            self.record_rates(&mut pass, k, false);
-        }
-        if filter {
-            self.grids[k].encode(&self.passes.grid, encoder);
-            self.record_filter(encoder, k, filter);
-        }
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("kick-drift"),
-                timestamp_writes: None,
-            });
-            self.passes
-                .timestep
-                .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
-            self.passes
-                .integrate
-                .encode(&mut pass, &self.integrate_groups[k][2], self.n);
-        }
-        self.grids[o].encode(&self.passes.grid, encoder);
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("kick"),
-            timestamp_writes: None,
-        });
-        let g = &self.rate_groups[o];
-        let [density, stress, momentum] = &g.gated;
-        if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.gated_density_gradient) {
-            d.encode(&mut pass, bg, self.n);
-        }
-        self.passes.density.encode(&mut pass, density, self.n);
-        self.passes.stress.encode(&mut pass, stress, self.n);
-        self.passes.momentum.encode(&mut pass, momentum, self.n);
-        if let (Some(d), Some(drag)) = (&self.passes.drag, &g.gated_drag) {
-            d.encode(&mut pass, drag, self.n);
-        }
-        self.passes
-            .integrate
-            .encode(&mut pass, &self.integrate_groups[k][3], self.n);
     }
 
     /// Record and submit `count` steps (the clock stops them at its target), then read the

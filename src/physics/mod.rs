@@ -206,6 +206,7 @@ pub const DELTA_RENORMALISED: u32 = 1;
 /// or one (kick-drift-kick leapfrog), `solver::schedule`.
 pub const INTEGRATOR_PREDICTOR_CORRECTOR: u32 = 0;
 pub const INTEGRATOR_LEAPFROG: u32 = 1;
+pub const INTEGRATOR_STAGGERED: u32 = 2;
 
 /// The velocity a wall particle of kind `kj` at `xj` has in the strain rate of a soil
 /// particle moving at `vi`. No slip: at rest. Free slip, for the tank's walls and floor (not

@@ -19,7 +19,9 @@
 //! phi* and phi^{n+1}, as on both stages of the predictor-corrector; the half kick is no
 //! state and takes none of them.
 
-use crate::physics::{Params, DELTA_RENORMALISED, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG};
+use crate::physics::{
+    Params, DELTA_RENORMALISED, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_STAGGERED,
+};
 use glam::Vec2;
 
 /// The passes of a step as `pass_times` (both backends) reports them, with the number of
@@ -37,15 +39,21 @@ pub const PASSES: [(&str, u32); 8] = [
 ];
 
 /// `PASSES` with the calls per step of the case's integrator and drag: the leapfrog
-/// evaluates the rates (grid, density, stress, momentum, drag) once and integrates twice;
-/// the explicit drag has no drag pass (the momentum pass adds it).
+/// evaluates the rates (grid, density, stress, momentum, drag) once and integrates twice,
+/// the staggered leapfrog three times (drift, update, kick); the explicit drag has no drag
+/// pass (the momentum pass adds it).
 pub fn passes(p: &Params) -> Vec<(&'static str, u32)> {
     PASSES
         .iter()
         .filter(|(name, _)| has_pass(p, name))
         .map(|&(name, calls)| {
-            let once = leapfrog(p) && name != "integrate";
-            (name, if once { 1 } else { calls })
+            let calls = match (leapfrog(p), name) {
+                (false, _) => calls,
+                (true, "integrate") if staggered(p) => 3,
+                (true, "integrate") => calls,
+                (true, _) => 1,
+            };
+            (name, calls)
         })
         .collect()
 }
@@ -74,8 +82,15 @@ pub fn force_evaluations(p: &Params) -> u32 {
     }
 }
 
+/// Whether the case's scheme evaluates the rates once per step and carries them (the
+/// leapfrog and the staggered leapfrog).
 pub fn leapfrog(p: &Params) -> bool {
-    p.integrator == INTEGRATOR_LEAPFROG
+    p.integrator == INTEGRATOR_LEAPFROG || p.integrator == INTEGRATOR_STAGGERED
+}
+
+/// Whether the case runs the staggered leapfrog (`cpu::CpuSolver::staggered_stages`).
+pub fn staggered(p: &Params) -> bool {
+    p.integrator == INTEGRATOR_STAGGERED
 }
 
 /// Which stage: the predictor starts from y^n with F(y^n); the corrector starts from y^n
@@ -88,6 +103,9 @@ pub enum Stage {
     Corrector,
     KickDrift,
     Kick,
+    Drift,
+    Update,
+    StaggeredKick,
 }
 
 /// Whether the step that starts after `steps` completed steps filters first.

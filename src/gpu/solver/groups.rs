@@ -23,6 +23,9 @@ pub(super) struct RateGroups {
     pub gated_density_gradient: Option<wgpu::BindGroup>,
     /// The implicit drag of the leapfrog's evaluation: gated, on the half kick.
     pub gated_drag: Option<wgpu::BindGroup>,
+    /// The staggered leapfrog's momentum and implicit drag of set k on the other set's grid
+    /// (its positions are the same x^{n+1}), gated, on set k's own velocities v^{n+1/2}.
+    pub staggered: (wgpu::BindGroup, Option<wgpu::BindGroup>),
     pub timestep: wgpu::BindGroup,
 }
 
@@ -57,6 +60,12 @@ impl RateGroups {
             ],
             gated_density_gradient: gradient.map(|d| d.bind(device, st, grid, rates, gate)),
             gated_drag: drag.map(|d| d.bind(device, st, grid, rates, Some(other), gate)),
+            staggered: (
+                passes
+                    .momentum
+                    .bind(device, st, &grids[1 - k], rates, None, gate),
+                drag.map(|d| d.bind(device, st, &grids[1 - k], rates, None, gate)),
+            ),
             timestep: passes.timestep.bind(device, st, rates, clock),
         }
     }
