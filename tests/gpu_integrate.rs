@@ -676,11 +676,14 @@ fn integrate_parity(
     );
 }
 
-const ALL_STAGES: [Stage; 4] = [
+const ALL_STAGES: [Stage; 7] = [
     Stage::Predictor,
     Stage::Corrector,
     Stage::KickDrift,
     Stage::Kick,
+    Stage::Drift,
+    Stage::Update,
+    Stage::StaggeredKick,
 ];
 
 #[test]

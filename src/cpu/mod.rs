@@ -12,6 +12,9 @@
 //! or (leapfrog, `solver::schedule`, the rates carried from the step before)
 //!   [grid -> soil_filter ->] time_step -> integrate(KickDrift), keep_half -> grid ->
 //!   density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
+//! or (staggered leapfrog, the same carried rates)
+//!   [grid -> soil_filter ->] time_step -> integrate(Drift) -> grid -> density_strain_rate ->
+//!   stress_rate -> integrate(Update) -> momentum -> integrate(StaggeredKick)
 //! with `run.drag = "implicit"` the drag pass (`drag`) after each momentum, and the EOS and
 //! the Mohr-Coulomb return at the end of each integrate. The step itself is
 //! `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.

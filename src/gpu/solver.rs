@@ -11,7 +11,7 @@
 //!   timestep(k) integrate(KickDrift, k -> o, half kick into k) | grid(o) |
 //!   density(o) stress(o) momentum(o, its drag on the half kick in k), gated by the clock |
 //!   integrate(Kick, k -> o)
-//! and y^{n+1} is in set o. With `run.drag = "implicit"` the drag pass follows each momentum
+//! and y^{n+1} is in set o; the staggered leapfrog's step is in `leapfrog`. With `run.drag = "implicit"` the drag pass follows each momentum
 //! (`gpu::drag`): on set k's own velocities in the predictor, on set k's (v^n, the start) in
 //! the corrector, on the half kick in k in the leapfrog (`groups::RateGroups`); with the
 //! renormalised delta-SPH the density gradient pass precedes each density pass. The gate

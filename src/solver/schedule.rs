@@ -10,6 +10,15 @@
 //!   (v, rho, rho_kin, S) the half kick phi^{n+1/2} = phi^n + dt/2 F^n kept, the predicted
 //!   phi* = phi^n + dt F^n written -> F* = F(x^{n+1}, phi*) -> Kick: phi^{n+1} =
 //!   phi^{n+1/2} + dt/2 F*; F* is the next step's F^n.
+//! Staggered leapfrog, one F per step, F^n carried the same way: dt from F^n -> Drift:
+//!   v^{n+1/2} = v^n + dt/2 a^n, x^{n+1} = x^n + dt u(v^{n+1/2}) -> the density, density
+//!   gradient and stress rates at (x^{n+1}, v^{n+1/2}, phi^n) -> Update: phi^{n+1} = phi^n +
+//!   dt F for phi in (rho, rho_kin, S), the EOS and the caps -> momentum [and drag] at
+//!   (x^{n+1}, v^{n+1/2}, phi^{n+1}) -> StaggeredKick: v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}.
+//! The density and the stress are coordinates the velocity drives, updated once per step on
+//! the mid-step velocity: a sound wave (rho' = -omega v, v' = omega rho) is integrated by
+//! Stormer-Verlet, which does not grow below omega dt = 2, where the leapfrog's grows by
+//! about 0.4 (omega dt)^4 per step and needs the artificial viscosity to damp it.
 //! The predicted phi* is where the pressure, the artificial viscosity, the viscous stress
 //! and the Jaumann rotation are read; the drag reads the half kick's v^{n+1/2}: with the
 //! predicted velocity a drag-dominated relative velocity is stable only below the explicit

@@ -1,0 +1,87 @@
+//! The two one-evaluation steps of `CpuSolver` (`solver::schedule`): the leapfrog's and
+//! the staggered leapfrog's, the twins of `gpu::solver::leapfrog`.
+
+use super::CpuSolver;
+use crate::cpu::{density, density_gradient, drag, filter, integrate, momentum, stress};
+use crate::solver::{is_filter_step, renormalised_delta, Stage, StepError};
+
+impl CpuSolver {
+    /// Kick-drift-kick: y^n and F^n -> y^{n+1} and F^{n+1}, one evaluation of the rates
+    /// (`solver::schedule`).
+    pub(super) fn leapfrog_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let p = self.params;
+        if !self.rates_ready {
+            Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+            self.rates_ready = true;
+        }
+        if is_filter_step(self.steps, &p) {
+            // The filter's grid (the positions have not moved since the last evaluation,
+            // but the inflow may have added particles).
+            self.grid.build(&self.state.pos, &self.state.kind, &p);
+            filter::soil_filter(&mut self.state, &self.grid, &p);
+        }
+        let (dt, capped) = self.choose_dt(dt_cap)?;
+        // `state` becomes the predicted y* at x^{n+1}, `start` the half kick; the Kick
+        // finishes `state` from `start` with F* = F(y*).
+        self.start.clone_from(&self.state);
+        integrate::integrate(
+            &self.start,
+            &self.rates,
+            dt,
+            Stage::KickDrift,
+            &p,
+            &mut self.state,
+        );
+        integrate::keep_half(&mut self.start, &self.rates, dt);
+        // The drag on the half kick's velocities (`solver::schedule`).
+        self.grid.build(&self.state.pos, &self.state.kind, &p);
+        let v = &self.start.vel;
+        Self::rates_on_grid(&self.state, [v, v], &self.grid, &p, &mut self.rates);
+        integrate::integrate(
+            &self.start,
+            &self.rates,
+            dt,
+            Stage::Kick,
+            &p,
+            &mut self.state,
+        );
+        Ok((dt, capped))
+    }
+
+    /// The staggered leapfrog: y^n and F^n -> y^{n+1} and F^{n+1}, one evaluation of the
+    /// rates, the density and stress updated between the density and momentum passes
+    /// (`solver::schedule`).
+    pub(super) fn staggered_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let p = self.params;
+        if !self.rates_ready {
+            Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+            self.rates_ready = true;
+        }
+        if is_filter_step(self.steps, &p) {
+            self.grid.build(&self.state.pos, &self.state.kind, &p);
+            filter::soil_filter(&mut self.state, &self.grid, &p);
+        }
+        let (dt, capped) = self.choose_dt(dt_cap)?;
+        // `state` y^n -> Drift -> x^{n+1}, v^{n+1/2}; its rates; Update into `start`; the
+        // momentum there; StaggeredKick back into `state`: y^{n+1} (the GPU's ping-pong).
+        self.start.clone_from(&self.state);
+        let (st, start, grid, rates) = (
+            &mut self.state,
+            &mut self.start,
+            &mut self.grid,
+            &mut self.rates,
+        );
+        integrate::integrate(start, rates, dt, Stage::Drift, &p, st);
+        grid.build(&st.pos, &st.kind, &p);
+        if renormalised_delta(&p) {
+            density_gradient::density_gradient(st, grid, &p, rates);
+        }
+        density::density_strain_rate(st, grid, &p, rates);
+        stress::stress_rate(st, &p, rates);
+        integrate::integrate(st, rates, dt, Stage::Update, &p, start);
+        momentum::momentum(start, &start.vel, grid, &p, rates);
+        drag::drag(start, &start.vel, grid, &p, rates);
+        integrate::integrate(start, rates, dt, Stage::StaggeredKick, &p, st);
+        Ok((dt, capped))
+    }
+}
