@@ -7,6 +7,9 @@
 //! for phi in (v, rho, S); the leapfrog's KickDrift writes the corrector's formula with F^n
 //! (the predicted state) and `keep_half` keeps phi^n + dt/2 F^n in the start state, which
 //! its Kick finishes with dt/2 F* (the GPU's integrate does both of KickDrift in one pass).
+//! The staggered leapfrog's Drift writes v^{n+1/2} and x^{n+1} (rho, rho_kin, S as they
+//! were), its Update phi^{n+1} = phi^n + dt F for phi in (rho, rho_kin, S) (x, v as they
+//! were), its StaggeredKick v^{n+1} = v^{n+1/2} + dt/2 a^{n+1} (the rest as it was).
 //! u is the velocity a particle moves with: v, or for water its
 //! transport velocity from the stage's n and v_s (`solver::transport`), stored as `vel_adv`.
 //! After each stage the EOS gives the pressures (32, 35) and the soil stress is returned to
