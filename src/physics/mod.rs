@@ -152,8 +152,8 @@ pub struct Params {
     pub load_x1: f32,
     /// `SOIL_WALLS_NO_SLIP` or `SOIL_WALLS_FREE_SLIP` (`soil_wall_velocity`).
     pub soil_walls: u32,
-    /// `INTEGRATOR_PREDICTOR_CORRECTOR` or `INTEGRATOR_LEAPFROG` (`solver::schedule`); the
-    /// hosts read it to order a step's passes, no shader does.
+    /// `INTEGRATOR_PREDICTOR_CORRECTOR`, `INTEGRATOR_LEAPFROG` or `INTEGRATOR_STAGGERED`
+    /// (`solver::schedule`); the hosts read it to order a step's passes, no shader does.
     pub integrator: u32,
     /// `DRAG_EXPLICIT` or `DRAG_IMPLICIT` (`drag`).
     pub drag: u32,
@@ -203,7 +203,8 @@ pub const SOIL_GRADIENT_CORRECTED: u32 = 1;
 pub const DELTA_HYDROSTATIC: u32 = 0;
 pub const DELTA_RENORMALISED: u32 = 1;
 /// `Params::integrator`: two force evaluations per step (Monaghan 1989's predictor-corrector)
-/// or one (kick-drift-kick leapfrog), `solver::schedule`.
+/// or one (the kick-drift-kick leapfrog, and the staggered leapfrog that updates the density
+/// and stress on the half-step velocity), `solver::schedule`.
 pub const INTEGRATOR_PREDICTOR_CORRECTOR: u32 = 0;
 pub const INTEGRATOR_LEAPFROG: u32 = 1;
 pub const INTEGRATOR_STAGGERED: u32 = 2;
