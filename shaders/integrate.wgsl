@@ -75,6 +75,15 @@ fn compensated_add(x: f32, inc: f32, lo: f32) -> vec2<f32> {
     return vec2<f32>(s, y - fence(s - x, params));
 }
 
+// x + dt u(v_half) for a particle at x with transport t, summed compensated with the
+// residuals lo.xy of x: (x, y, their residuals) (cpu::integrate's drift).
+fn drift(x: vec2<f32>, v_half: vec2<f32>, t: vec4<f32>, dt: f32, lo: vec4<f32>) -> vec4<f32> {
+    let dx = transport_velocity(v_half, t) * dt;
+    let x1 = compensated_add(x.x, dx.x, lo.x);
+    let y1 = compensated_add(x.y, dx.y, lo.y);
+    return vec4<f32>(x1.x, y1.x, x1.y, y1.y);
+}
+
 @compute @workgroup_size(WG_SIZE)
 fn integrate(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -125,11 +134,9 @@ fn integrate(
         } else if stage.stage == STAGE_DRIFT {
             // x^{n+1} on v^{n+1/2}; rho, rho_kin and S stay at step n.
             v = vu_n.xy + a * half;
-            let dx = transport_velocity(v, t) * dt;
-            let x1 = compensated_add(pos_n[i].x, dx.x, ln.x);
-            let y1 = compensated_add(pos_n[i].y, dx.y, ln.y);
-            x = vec2<f32>(x1.x, y1.x);
-            lo = vec4<f32>(x1.y, y1.y, ln.zw);
+            let d = drift(pos_n[i], v, t, dt, ln);
+            x = d.xy;
+            lo = vec4<f32>(d.zw, ln.zw);
         } else if stage.stage == STAGE_UPDATE {
             // phi^{n+1} = phi^n + dt F(x^{n+1}, v^{n+1/2}); x and v stay.
             let r1 = compensated_add(rr_n.x, dt * dr, ln.z);
@@ -144,16 +151,14 @@ fn integrate(
             lo = ln;
         } else {
             let v_half = vu_n.xy + a * half;
-            let dx = transport_velocity(v_half, t) * dt;
-            let x1 = compensated_add(pos_n[i].x, dx.x, ln.x);
-            let y1 = compensated_add(pos_n[i].y, dx.y, ln.y);
-            x = vec2<f32>(x1.x, y1.x);
+            let d = drift(pos_n[i], v_half, t, dt, ln);
+            x = d.xy;
             v = vu_n.xy + a * dt;
             let r1 = compensated_add(rr_n.x, dt * dr, ln.z);
             let k1 = compensated_add(rr_n.y, dt * dr, ln.w);
             rho = r1.x;
             rho_k = k1.x;
-            lo = vec4<f32>(x1.y, y1.y, r1.y, k1.y);
+            lo = vec4<f32>(d.zw, r1.y, k1.y);
             s = stress_n[i] + dt * ds;
             if stage.stage == STAGE_KICK_DRIFT {
                 // The half kick, kept for the kick (cpu::integrate::keep_half).
@@ -163,7 +168,7 @@ fn integrate(
                 vel_n[i] = vec4<f32>(v_half, transport_velocity(v_half, t));
                 rho_n[i] = vec2<f32>(rh.x, kh.x);
                 stress_n[i] = stress_n[i] + half * ds;
-                lo = vec4<f32>(x1.y, y1.y, rh.y, kh.y);
+                lo = vec4<f32>(d.zw, rh.y, kh.y);
             }
         }
         u = transport_velocity(v, t);

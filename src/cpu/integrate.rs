@@ -29,6 +29,16 @@ use crate::state::State;
 use glam::Vec2;
 use rayon::prelude::*;
 
+/// x + dt u(v_half) for a particle at x with transport t, summed compensated with the
+/// residuals lo[0..2] of x: (the new x, its residuals).
+#[inline]
+fn drift(x: Vec2, v_half: Vec2, t: [f32; 4], dt: f32, lo: [f32; 4]) -> (Vec2, [f32; 2]) {
+    let dx = transport_velocity(v_half, t) * dt;
+    let (xx, lx) = compensated_add(x.x, dx.x, lo[0]);
+    let (xy, ly) = compensated_add(x.y, dx.y, lo[1]);
+    (Vec2::new(xx, xy), [lx, ly])
+}
+
 /// Advance `out` from `n` (the state at the start of the step) with rates `r`.
 pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &mut State) {
     let half = 0.5 * dt;
@@ -69,10 +79,8 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                 }
                 Stage::Corrector | Stage::KickDrift => {
                     let v_half = n.vel[i] + a * half;
-                    let dx = transport_velocity(v_half, t) * dt;
-                    let (xx, lx) = compensated_add(n.pos[i].x, dx.x, ln[0]);
-                    let (xy, ly) = compensated_add(n.pos[i].y, dx.y, ln[1]);
-                    *x = Vec2::new(xx, xy);
+                    let (lx, ly);
+                    (*x, [lx, ly]) = drift(n.pos[i], v_half, t, dt, ln);
                     *v = n.vel[i] + a * dt;
                     let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
                     let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
@@ -92,10 +100,8 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                 Stage::Drift => {
                     // x^{n+1} on v^{n+1/2}; rho, rho_kin and S stay at step n.
                     *v = n.vel[i] + a * half;
-                    let dx = transport_velocity(*v, t) * dt;
-                    let (xx, lx) = compensated_add(n.pos[i].x, dx.x, ln[0]);
-                    let (xy, ly) = compensated_add(n.pos[i].y, dx.y, ln[1]);
-                    *x = Vec2::new(xx, xy);
+                    let (lx, ly);
+                    (*x, [lx, ly]) = drift(n.pos[i], *v, t, dt, ln);
                     (*rho, *rho_k, *s) = (n.rho[i], n.rho_kin[i], sn);
                     *lo = [lx, ly, ln[2], ln[3]];
                 }
@@ -187,10 +193,8 @@ pub fn keep_half(n: &mut State, r: &Rates, dt: f32) {
             }
             let t = r.transport[i];
             let v_half = *v + r.acc[i] * half;
-            let dx = transport_velocity(v_half, t) * dt;
-            let (xx, lx) = compensated_add(x.x, dx.x, lo[0]);
-            let (xy, ly) = compensated_add(x.y, dx.y, lo[1]);
-            *x = Vec2::new(xx, xy);
+            let (lx, ly);
+            (*x, [lx, ly]) = drift(*x, v_half, t, dt, *lo);
             *v = v_half;
             *u = transport_velocity(v_half, t);
             let (r1, lr) = compensated_add(*rho, half * r.drho[i], lo[2]);

@@ -28,7 +28,8 @@ pub const STAGES: [Stage; 7] = [
     Stage::StaggeredKick,
 ];
 
-fn stage_index(stage: Stage) -> usize {
+/// The position of `stage` in `STAGES` (and its WGSL code).
+pub fn stage_index(stage: Stage) -> usize {
     match stage {
         Stage::Predictor => 0,
         Stage::Corrector => 1,

@@ -39,7 +39,7 @@ use super::drag::Drag;
 use super::filter::SoilFilter;
 use super::grid::{GpuGrid, GridPasses};
 use super::inflow::Inflow;
-use super::integrate::{Integrate, STAGES};
+use super::integrate::{stage_index, Integrate, Stage, STAGES};
 use super::momentum::Momentum;
 use super::shader::WG_PARTICLES;
 use super::stress::StressRate;
@@ -240,6 +240,11 @@ impl GpuSolver {
         }
     }
 
+    /// The integrate bind group of `stage` with the start in set k (out in set 1 - k).
+    pub(super) fn integrate_group(&self, k: usize, stage: Stage) -> &wgpu::BindGroup {
+        &self.integrate_groups[k][stage_index(stage)]
+    }
+
     /// Record the inflow on set k, if the case has one.
     pub(super) fn record_inflow(&self, encoder: &mut wgpu::CommandEncoder, k: usize) {
         if let (Some(f), Some(groups)) = (&self.passes.inflow, &self.inflow_groups) {
@@ -295,9 +300,11 @@ impl GpuSolver {
             self.passes
                 .timestep
                 .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
-            self.passes
-                .integrate
-                .encode(&mut pass, &self.integrate_groups[k][0], self.n);
+            self.passes.integrate.encode(
+                &mut pass,
+                self.integrate_group(k, Stage::Predictor),
+                self.n,
+            );
         }
         self.grids[o].encode(&self.passes.grid, encoder);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -307,7 +314,7 @@ impl GpuSolver {
         self.record_rates(&mut pass, o, true);
         self.passes
             .integrate
-            .encode(&mut pass, &self.integrate_groups[k][1], self.n);
+            .encode(&mut pass, self.integrate_group(k, Stage::Corrector), self.n);
     }
 
     /// Record and submit `count` steps (the clock stops them at its target), then read the

@@ -6,9 +6,9 @@ use crate::cpu::{density, density_gradient, drag, filter, integrate, momentum, s
 use crate::solver::{is_filter_step, renormalised_delta, Stage, StepError};
 
 impl CpuSolver {
-    /// Kick-drift-kick: y^n and F^n -> y^{n+1} and F^{n+1}, one evaluation of the rates
-    /// (`solver::schedule`).
-    pub(super) fn leapfrog_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+    /// What both one-evaluation steps do first: F^n where it is not carried (the first step,
+    /// a restore without carried rates), the soil filter on its steps, and dt from F^n.
+    fn one_evaluation_start(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
         let p = self.params;
         if !self.rates_ready {
             Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
@@ -20,7 +20,14 @@ impl CpuSolver {
             self.grid.build(&self.state.pos, &self.state.kind, &p);
             filter::soil_filter(&mut self.state, &self.grid, &p);
         }
-        let (dt, capped) = self.choose_dt(dt_cap)?;
+        self.choose_dt(dt_cap)
+    }
+
+    /// Kick-drift-kick: y^n and F^n -> y^{n+1} and F^{n+1}, one evaluation of the rates
+    /// (`solver::schedule`).
+    pub(super) fn leapfrog_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
+        let p = self.params;
+        let (dt, capped) = self.one_evaluation_start(dt_cap)?;
         // `state` becomes the predicted y* at x^{n+1}, `start` the half kick; the Kick
         // finishes `state` from `start` with F* = F(y*).
         self.start.clone_from(&self.state);
@@ -53,15 +60,7 @@ impl CpuSolver {
     /// (`solver::schedule`).
     pub(super) fn staggered_stages(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
         let p = self.params;
-        if !self.rates_ready {
-            Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
-            self.rates_ready = true;
-        }
-        if is_filter_step(self.steps, &p) {
-            self.grid.build(&self.state.pos, &self.state.kind, &p);
-            filter::soil_filter(&mut self.state, &self.grid, &p);
-        }
-        let (dt, capped) = self.choose_dt(dt_cap)?;
+        let (dt, capped) = self.one_evaluation_start(dt_cap)?;
         // `state` y^n -> Drift -> x^{n+1}, v^{n+1/2}; its rates; Update into `start`; the
         // momentum there; StaggeredKick back into `state`: y^{n+1} (the GPU's ping-pong).
         self.start.clone_from(&self.state);

@@ -2,22 +2,25 @@
 //! leapfrog's and the staggered leapfrog's, with y^n in set k and y^{n+1} left in set o.
 
 use super::GpuSolver;
+use crate::gpu::integrate::Stage;
 
 impl GpuSolver {
-    /// The leapfrog's step (module doc).
-    pub(super) fn record_leapfrog_step(
+    /// What both one-evaluation steps record first (`cpu::CpuSolver::one_evaluation_start`'s
+    /// twin): the inflow, F^n of set k when `prologue`, the soil filter when `filter`, then
+    /// timestep(k) integrate(`stage`, k -> o) | grid(o).
+    fn record_one_evaluation_start(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         k: usize,
         filter: bool,
         prologue: bool,
+        stage: Stage,
     ) {
-        let o = 1 - k;
         self.record_inflow(encoder, k);
         if prologue {
             self.grids[k].encode(&self.passes.grid, encoder);
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("leapfrog prologue"),
+                label: Some("one-evaluation prologue"),
                 timestamp_writes: None,
             });
             self.record_rates(&mut pass, k, false);
@@ -36,9 +39,21 @@ impl GpuSolver {
                 .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
             self.passes
                 .integrate
-                .encode(&mut pass, &self.integrate_groups[k][2], self.n);
+                .encode(&mut pass, self.integrate_group(k, stage), self.n);
         }
-        self.grids[o].encode(&self.passes.grid, encoder);
+        self.grids[1 - k].encode(&self.passes.grid, encoder);
+    }
+
+    /// The leapfrog's step (module doc).
+    pub(super) fn record_leapfrog_step(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        k: usize,
+        filter: bool,
+        prologue: bool,
+    ) {
+        let o = 1 - k;
+        self.record_one_evaluation_start(encoder, k, filter, prologue, Stage::KickDrift);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("kick"),
             timestamp_writes: None,
@@ -56,7 +71,7 @@ impl GpuSolver {
         }
         self.passes
             .integrate
-            .encode(&mut pass, &self.integrate_groups[k][3], self.n);
+            .encode(&mut pass, self.integrate_group(k, Stage::Kick), self.n);
     }
 
     /// The staggered leapfrog's step (`solver::schedule`, `cpu::CpuSolver`'s twin):
@@ -71,32 +86,7 @@ impl GpuSolver {
         prologue: bool,
     ) {
         let o = 1 - k;
-        self.record_inflow(encoder, k);
-        if prologue {
-            self.grids[k].encode(&self.passes.grid, encoder);
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("staggered prologue"),
-                timestamp_writes: None,
-            });
-            self.record_rates(&mut pass, k, false);
-        }
-        if filter {
-            self.grids[k].encode(&self.passes.grid, encoder);
-            self.record_filter(encoder, k, filter);
-        }
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("drift"),
-                timestamp_writes: None,
-            });
-            self.passes
-                .timestep
-                .encode(&mut pass, &self.rate_groups[k].timestep, self.n);
-            self.passes
-                .integrate
-                .encode(&mut pass, &self.integrate_groups[k][4], self.n);
-        }
-        self.grids[o].encode(&self.passes.grid, encoder);
+        self.record_one_evaluation_start(encoder, k, filter, prologue, Stage::Drift);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("update and kick"),
             timestamp_writes: None,
@@ -110,14 +100,16 @@ impl GpuSolver {
         self.passes.stress.encode(&mut pass, stress, self.n);
         self.passes
             .integrate
-            .encode(&mut pass, &self.integrate_groups[o][5], self.n);
+            .encode(&mut pass, self.integrate_group(o, Stage::Update), self.n);
         let (momentum, drag) = &self.rate_groups[k].staggered;
         self.passes.momentum.encode(&mut pass, momentum, self.n);
         if let (Some(d), Some(drag)) = (&self.passes.drag, drag) {
             d.encode(&mut pass, drag, self.n);
         }
-        self.passes
-            .integrate
-            .encode(&mut pass, &self.integrate_groups[k][6], self.n);
+        self.passes.integrate.encode(
+            &mut pass,
+            self.integrate_group(k, Stage::StaggeredKick),
+            self.n,
+        );
     }
 }

@@ -6,7 +6,7 @@ use super::GpuSolver;
 use crate::gpu::buffers::{GpuParticles, GpuRates};
 use crate::gpu::timestep::Clock;
 use crate::physics::{KIND_IDLE, KIND_WATER};
-use crate::solver::{has_pass, leapfrog, Carried, InflowState, StepError, PASSES};
+use crate::solver::{has_pass, leapfrog, Carried, InflowState, Stage, StepError, PASSES};
 
 use crate::state::State;
 
@@ -46,7 +46,8 @@ impl GpuSolver {
             &|enc| in_pass(enc, &|pass| ps.timestep.encode(pass, &g.timestep, n)),
             &|enc| {
                 in_pass(enc, &|pass| {
-                    ps.integrate.encode(pass, &self.integrate_groups[k][0], n)
+                    ps.integrate
+                        .encode(pass, self.integrate_group(k, Stage::Predictor), n)
                 })
             },
         ];
