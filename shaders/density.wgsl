@@ -5,7 +5,7 @@
 //            u the velocity the particles move with (vel.zw; for soil v = vel.xy)
 //   grad_v = sum_j V_j (v_j - v_i) (x) grad_i W_ij as [dvx/dx, dvx/dy, dvy/dx, dvy/dy]
 //   pore_p = Shepard average of the water pressure around a soil particle
-//   transport = [n, v_s.x, v_s.y, f/n_soil] at a water particle (solver::transport)
+// The water's u (vel.zw) is that of this evaluation's transport (pore_transport.wgsl, first).
 
 // Params::soil_gradient (physics::SOIL_GRADIENT_CORRECTED): the free soil's kernel gradient
 // corrected; Params::delta_form (physics::DELTA_RENORMALISED): the water's density diffused
@@ -32,10 +32,9 @@ const DELTA_RENORMALISED: u32 = 1u;
 @group(0) @binding(9) var<storage, read_write> drho_out: array<vec2<f32>>;
 @group(0) @binding(10) var<storage, read_write> grad_v_out: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> pore_p_out: array<f32>;
-@group(0) @binding(12) var<storage, read_write> transport_out: array<vec4<f32>>;
 // The gate (gpu::util::ParticlePass): with dt = 0 (a step past the clock's target) the pass
 // writes nothing, so the rates the leapfrog carries stay.
-@group(0) @binding(13) var<uniform> gate: Clock;
+@group(0) @binding(12) var<uniform> gate: Clock;
 
 // delta-SPH diffusion of one water pair about a linear profile (cpu::density::delta_diffusion):
 // the hydrostatic one, or that of the pair's mean renormalised gradient g_mean;
@@ -68,7 +67,6 @@ fn density_strain_rate(
         drho_out[i].x = 0.0;
         grad_v_out[i] = vec4<f32>(0.0);
         pore_p_out[i] = 0.0;
-        transport_out[i] = vec4<f32>(1.0, 0.0, 0.0, 1.0);
         return;
     }
     let water = ki == KIND_WATER;
@@ -88,10 +86,6 @@ fn density_strain_rate(
     var l = vec4<f32>(0.0);
     var pw_sum = 0.0;
     var w_sum = 0.0;
-    var soil_cover = 0.0;
-    var soil_vel = vec2<f32>(0.0);
-    var soil_solid = 0.0;
-    var water_cover = 0.0;
     // The soil's kernel-gradient correction (cpu::density): M and sum_j dv (x) grad W.
     let correct = ki == KIND_SOIL && params.soil_gradient == SOIL_GRADIENT_CORRECTED;
     var m = vec4<f32>(0.0);
@@ -149,14 +143,6 @@ fn density_strain_rate(
                     dvg = dvg + vec4<f32>(dv.x * g.x, dv.x * g.y, dv.y * g.x, dv.y * g.y);
                 }
                 l = l + vec4<f32>(dv.x * gv.x, dv.x * gv.y, dv.y * gv.x, dv.y * gv.y);
-                if same && water {
-                    water_cover = water_cover + wendland_w(r2, params) * (params.mass_w / rho[j].x);
-                }
-            } else if water && is_porous(kj) {
-                let w = wendland_w(r2, params) * (params.dx * params.dx);
-                soil_cover = soil_cover + w;
-                soil_vel = soil_vel + vel[j].xy * w;
-                soil_solid = soil_solid + w * (1.0 - skeleton_porosity(rho[j].y, params));
             } else if !water && kj == KIND_WATER {
                 let w = wendland_w(r2, params) * (params.mass_w / rho[j].x);
                 pw_sum = pw_sum + w * pressure[j];
@@ -165,10 +151,7 @@ fn density_strain_rate(
         }
     }
     var pore = 0.0;
-    var t = vec4<f32>(1.0, 0.0, 0.0, 1.0);
-    if water {
-        t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
-    } else if w_sum > 0.0 {
+    if !water && w_sum > 0.0 {
         pore = pw_sum / w_sum;
     }
     if correct && gradient_correctable(m) {
@@ -185,5 +168,4 @@ fn density_strain_rate(
     drho_out[i].x = drho;
     grad_v_out[i] = l;
     pore_p_out[i] = pore;
-    transport_out[i] = t;
 }

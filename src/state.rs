@@ -21,7 +21,7 @@ pub struct State {
     pub pos0: Vec<Vec2>,
     /// Transport velocity u: the velocity a particle moves with. For water the mixture's
     /// volume flux u = v_s + n (v - v_s) (the skeleton's velocity plus Darcy's flux, with n
-    /// and v_s interpolated at the particle, `cpu::density`); `vel` is the pore velocity, on
+    /// and v_s interpolated at the particle, `cpu::pore_transport`); `vel` is the pore velocity, on
     /// which the drag and the momentum act. Equal to `vel` in free water and for every other
     /// kind.
     pub vel_adv: Vec<Vec2>,

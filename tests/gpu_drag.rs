@@ -14,6 +14,7 @@ use seepsph::gpu::density::DensityStrainRate;
 use seepsph::gpu::drag::{Drag, STORAGE_BINDINGS};
 use seepsph::gpu::grid::{GpuGrid, GridPasses};
 use seepsph::gpu::momentum::Momentum;
+use seepsph::gpu::pore_transport::PoreTransport;
 use seepsph::gpu::shader::WG_PARTICLES;
 use seepsph::gpu::stress::StressRate;
 use seepsph::gpu::util::Readback;
@@ -67,6 +68,7 @@ fn drag_parity(p: &Params, st: &State, label: &str) -> Rates {
     assert!(ctx.limits.max_storage_buffers_per_shader_stage >= STORAGE_BINDINGS);
     let n = st.len() as u32;
     let passes = GridPasses::new(device);
+    let transport = PoreTransport::new(device, WG_PARTICLES);
     let density = DensityStrainRate::new(device, WG_PARTICLES);
     let stress = StressRate::new(device, WG_PARTICLES);
     let mom = Momentum::new(device, WG_PARTICLES);
@@ -75,6 +77,7 @@ fn drag_parity(p: &Params, st: &State, label: &str) -> Rates {
     let grid = GpuGrid::new(device, &passes, p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, n);
     let groups = [
+        transport.bind(device, &gst, &grid, &rates, None),
         density.bind(device, &gst, &grid, &rates, None),
         stress.bind(device, &gst, &rates, None),
         mom.bind(device, &gst, &grid, &rates, None, None),
@@ -84,10 +87,11 @@ fn drag_parity(p: &Params, st: &State, label: &str) -> Rates {
     grid.encode(&passes, &mut enc);
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
-        density.encode(&mut pass, &groups[0], n);
-        stress.encode(&mut pass, &groups[1], n);
-        mom.encode(&mut pass, &groups[2], n);
-        drag.encode(&mut pass, &groups[3], n);
+        transport.encode(&mut pass, &groups[0], n);
+        density.encode(&mut pass, &groups[1], n);
+        stress.encode(&mut pass, &groups[2], n);
+        mom.encode(&mut pass, &groups[3], n);
+        drag.encode(&mut pass, &groups[4], n);
     }
     queue.submit([enc.finish()]);
     let mut rb = Readback::new(device, 16);
@@ -97,6 +101,8 @@ fn drag_parity(p: &Params, st: &State, label: &str) -> Rates {
 
     let mut g = Grid::default();
     let mut cpu = Rates::new(st.len());
+    // The CPU's transport pass writes the water's u into its copy.
+    let st = &mut st.clone();
     CpuSolver::compute_rates(st, &mut g, p, &mut cpu);
     check(
         &format!("{label} drag_rate"),

@@ -4,12 +4,14 @@
 //! Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe).
 
 use glam::Vec2;
+use seepsph::cpu::pore_transport::pore_transport;
 use seepsph::cpu::{density::density_strain_rate, density_gradient::density_gradient, Rates};
 use seepsph::gpu::buffers::{GpuParticles, GpuRates};
 use seepsph::gpu::density::DensityStrainRate;
 use seepsph::gpu::density_gradient::DensityGradient;
 use seepsph::gpu::grid::{GpuGrid, GridPasses};
 use seepsph::gpu::momentum::Momentum;
+use seepsph::gpu::pore_transport::PoreTransport;
 use seepsph::gpu::scan::Scan;
 use seepsph::gpu::stress::StressRate;
 use seepsph::gpu::timestep::Clock;
@@ -345,7 +347,10 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let grid = GpuGrid::new(device, &passes, p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, st.len() as u32);
     let bg = density.bind(device, &gst, &grid, &rates, None);
-    // The density gradient first where the case's delta-SPH reads it.
+    // The water's transport and u first, as every evaluation runs it.
+    let transport_pass = PoreTransport::new(device, seepsph::gpu::shader::WG_PARTICLES);
+    let tbg = transport_pass.bind(device, &gst, &grid, &rates, None);
+    // Then the density gradient where the case's delta-SPH reads it.
     let gradient = renormalised_delta(p).then(|| {
         let d = DensityGradient::new(device, seepsph::gpu::shader::WG_PARTICLES);
         let bg = d.bind(device, &gst, &grid, &rates, None);
@@ -355,6 +360,7 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     grid.encode(&passes, &mut enc);
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
+        transport_pass.encode(&mut pass, &tbg, st.len() as u32);
         if let Some((d, gbg)) = &gradient {
             d.encode(&mut pass, gbg, st.len() as u32);
         }
@@ -366,6 +372,7 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let (drho, grad_v, pore) = rates.read_density(device, queue, &mut rb);
     let transport = rates.read_transport(device, queue, &mut rb);
     let grad_rho = rates.read_grad_rho(device, queue, &mut rb);
+    let vel: Vec<[f32; 4]> = rb.read(device, queue, &gst.vel, st.len());
     let gpu_s = t.elapsed().as_secs_f64();
     // Warm timing: the same command buffer content, bind groups reused.
     let reps = 10;
@@ -416,10 +423,12 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
     let mut g = Grid::default();
     g.build(&st.pos, &st.kind, p);
     let mut cpu = Rates::new(st.len());
+    let cs = &mut st.clone();
+    pore_transport(cs, &g, p, &mut cpu);
     if renormalised_delta(p) {
-        density_gradient(st, &g, p, &mut cpu);
+        density_gradient(cs, &g, p, &mut cpu);
     }
-    density_strain_rate(st, &g, p, &mut cpu);
+    density_strain_rate(cs, &g, p, &mut cpu);
     let cpu_s = t.elapsed().as_secs_f64();
     eprintln!(
         "{label}: {} particles: GPU grid + density + read {:.1} ms, CPU {:.1} ms",
@@ -446,6 +455,15 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
         let ck: Vec<f32> = cpu.transport.iter().map(|v| v[k]).collect();
         check_close(&format!("{label} transport[{k}]"), &gk, &ck, &st.id);
     }
+    // The water's u the transport pass wrote (the others' as uploaded), and v untouched.
+    for k in 0..2 {
+        let gk: Vec<f32> = vel.iter().map(|v| v[2 + k]).collect();
+        let ck: Vec<f32> = cs.vel_adv.iter().map(|u| u[k]).collect();
+        check_close(&format!("{label} u[{k}]"), &gk, &ck, &st.id);
+        let gv: Vec<f32> = vel.iter().map(|v| v[k]).collect();
+        let cv: Vec<f32> = st.vel.iter().map(|v| v[k]).collect();
+        assert_eq!(gv, cv, "{label}: v[{k}] changed on the GPU");
+    }
 }
 
 #[test]
@@ -467,7 +485,8 @@ fn density_matches_cpu_on_kodaka() {
                 0.2 * x.x + 0.05 * (r.next() - 0.5),
             );
             st.pos[i] += Vec2::new(r.next() - 0.5, r.next() - 0.5) * (0.3 * p.dx);
-            // A transport velocity of its own (the water's continuity is written on it).
+            // A transport velocity of its own: the transport pass must replace the water's
+            // (its continuity is written on it) and leave the others'.
             st.vel_adv[i] = st.vel[i] * 0.6 + Vec2::new(r.next() - 0.5, r.next() - 0.5) * 0.01;
             st.rho[i] *= 1.0 + 0.01 * (r.next() - 0.5);
             // Loosened soil: a porosity of its own (the water's transport reads it).
@@ -545,6 +564,7 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
     let n = st.len() as u32;
     let wg = seepsph::gpu::shader::WG_PARTICLES;
     let grid_passes = GridPasses::new(device);
+    let transport = PoreTransport::new(device, wg);
     let (density, stress, momentum) = (
         DensityStrainRate::new(device, wg),
         StressRate::new(device, wg),
@@ -553,10 +573,15 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
     let gst = GpuParticles::upload(device, &p, &st);
     let grid = GpuGrid::new(device, &grid_passes, &p, &gst.params, &gst.pos, &gst.kind);
     let sentinel = 7.25f32;
-    // (drho, dstress, acc) after one dispatch of the three passes through `gate`.
+    // (drho, dstress, acc, transport) after one dispatch of the four passes through `gate`.
     let run = |gate: Option<&wgpu::Buffer>| {
         let rates = GpuRates::new(device, n);
-        for (b, len) in [(&rates.drho_seep, 2), (&rates.dstress, 4), (&rates.acc, 2)] {
+        for (b, len) in [
+            (&rates.drho_seep, 2),
+            (&rates.dstress, 4),
+            (&rates.acc, 2),
+            (&rates.transport, 4),
+        ] {
             queue.write_buffer(
                 b,
                 0,
@@ -567,11 +592,13 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
             density.bind(device, &gst, &grid, &rates, gate),
             stress.bind(device, &gst, &rates, gate),
             momentum.bind(device, &gst, &grid, &rates, None, gate),
+            transport.bind(device, &gst, &grid, &rates, gate),
         ];
         let mut enc = device.create_command_encoder(&Default::default());
         grid.encode(&grid_passes, &mut enc);
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
+            transport.encode(&mut pass, &groups[3], n);
             density.encode(&mut pass, &groups[0], n);
             stress.encode(&mut pass, &groups[1], n);
             momentum.encode(&mut pass, &groups[2], n);
@@ -581,7 +608,8 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
         let drho = rates.read_drho_seep(device, queue, &mut rb).0;
         let ds: Vec<[f32; 4]> = rb.read(device, queue, &rates.dstress, n as usize);
         let acc: Vec<[f32; 2]> = rb.read(device, queue, &rates.acc, n as usize);
-        (drho, ds, acc)
+        let tr: Vec<[f32; 4]> = rb.read(device, queue, &rates.transport, n as usize);
+        (drho, ds, acc, tr)
     };
     let gate = |dt: f32| {
         let mut c = Clock::new(&p, seepsph::solver::phases(&st));
@@ -599,6 +627,10 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
         untouched(closed.2.as_flattened()),
         "acc written through a closed gate"
     );
+    assert!(
+        untouched(closed.3.as_flattened()),
+        "transport written through a closed gate"
+    );
     let open = run(None);
     assert!(
         !untouched(&open.0) && !untouched(open.2.as_flattened()),
@@ -608,6 +640,7 @@ fn rate_passes_write_nothing_through_a_closed_gate() {
     assert_eq!(through.0, open.0, "drho: dt > 0 as the open gate");
     assert_eq!(through.1, open.1, "dstress: dt > 0 as the open gate");
     assert_eq!(through.2, open.2, "acc: dt > 0 as the open gate");
+    assert_eq!(through.3, open.3, "transport: dt > 0 as the open gate");
 }
 
 #[test]

@@ -11,6 +11,7 @@ use seepsph::gpu::buffers::{GpuParticles, GpuRates};
 use seepsph::gpu::density::DensityStrainRate;
 use seepsph::gpu::grid::{GpuGrid, GridPasses};
 use seepsph::gpu::momentum::{Momentum, STORAGE_BINDINGS};
+use seepsph::gpu::pore_transport::PoreTransport;
 use seepsph::gpu::shader::WG_PARTICLES;
 use seepsph::gpu::util::Readback;
 use seepsph::gpu::GpuContext;
@@ -103,11 +104,13 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
         ctx.limits.max_storage_buffers_per_shader_stage
     );
     let passes = GridPasses::new(device);
+    let transport = PoreTransport::new(device, WG_PARTICLES);
     let density = DensityStrainRate::new(device, WG_PARTICLES);
     let mom = Momentum::new(device, WG_PARTICLES);
     let gst = GpuParticles::upload(device, &p, st);
     let grid = GpuGrid::new(device, &passes, &p, &gst.params, &gst.pos, &gst.kind);
     let rates = GpuRates::new(device, n);
+    let tbg = transport.bind(device, &gst, &grid, &rates, None);
     let dbg = density.bind(device, &gst, &grid, &rates, None);
     let mbg = mom.bind(device, &gst, &grid, &rates, None, None);
     let all = |with_density: bool, with_momentum: bool| {
@@ -116,6 +119,7 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             if with_density {
+                transport.encode(&mut pass, &tbg, n);
                 density.encode(&mut pass, &dbg, n);
             }
             if with_momentum {
@@ -168,6 +172,8 @@ fn momentum_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) -> Vec
 
     let mut g = Grid::default();
     let mut cpu = Rates::new(st.len());
+    // The CPU's transport pass writes the water's u into its copy.
+    let st = &mut st.clone();
     let t = Instant::now();
     CpuSolver::compute_rates(st, &mut g, &p, &mut cpu);
     let cpu_rates_ms = t.elapsed().as_secs_f64() * 1e3;

@@ -494,6 +494,35 @@ fn drag_is_equal_and_opposite_across_a_soil_surface() {
     assert_eq!(r.acc[top], Vec2::ZERO);
 }
 
+/// The water's continuity reads the transport velocity of the evaluation's own positions
+/// and velocities (`cpu::pore_transport`), whatever u the state came with: inside a soil
+/// block moving at v_s, pore water at v moves with the mixture's flux v_s + n (v - v_s).
+#[test]
+fn pore_water_moves_with_the_mixture_flux_of_the_evaluation() {
+    let mut p = base_params(1.5);
+    let mut st = two_phase_block(&p, 24);
+    let (v_s, v) = (Vec2::new(0.001, -0.003), Vec2::new(0.004, 0.002));
+    for i in 0..st.len() {
+        st.vel[i] = if st.kind[i] == KIND_WATER { v } else { v_s };
+        // A stale u, as a stage formed it from the transport of the evaluation before.
+        st.vel_adv[i] = Vec2::new(-0.5, 0.5);
+    }
+    p.gravity = 0.0;
+    let r = rates_of(&mut st, &mut p);
+    let n = p.porosity;
+    let want = v_s + (v - v_s) * n;
+    let centre = (12 * 24 + 12) as usize + 24 * 24;
+    assert_eq!(st.kind[centre], KIND_WATER);
+    let got = st.vel_adv[centre];
+    assert!(
+        (got - want).length() < 1e-4 * want.length(),
+        "u {got} vs v_s + n (v - v_s) = {want}"
+    );
+    assert!((r.transport[centre][0] - n).abs() < 1e-6);
+    // The soil moves with its own velocity; its u is not the pass's to change.
+    assert_eq!(st.vel_adv[(12 * 24 + 12) as usize], Vec2::new(-0.5, 0.5));
+}
+
 #[test]
 fn pair_forces_conserve_momentum_in_an_isolated_cluster() {
     let mut p = base_params(1.5);

@@ -554,6 +554,8 @@ fn dt_collapse_stops_naming_the_particle() {
     let i = first_water(&solver.state) + 11;
     // |v| = 5000 c0: the CFL step drops 5000-fold, below the floor (1/1000 of dt at rest).
     solver.state.vel[i] = glam::Vec2::new(5000.0 * s.params.c_w, 0.0);
+    // Free water moves with its velocity: u = v (the evaluation's transport pass sets it so).
+    solver.state.vel_adv[i] = solver.state.vel[i];
     let id = solver.state.id[i] as usize;
     let before = solver.state.clone();
     match solver.step(f64::INFINITY) {

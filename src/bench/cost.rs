@@ -55,7 +55,9 @@ pub const PROJECT_DISPATCH_S: f64 = 4.0e-6;
 
 /// Bytes per neighbour of a [water, soil-phase] particle by the neighbour's class [water,
 /// soil phase, wall or pile, held soil] (shaders/*.wgsl; the kind comes with the candidate).
-const DENSITY_NB: [[f64; 4]; 2] = [[24.0, 20.0, 24.0, 20.0], [8.0, 24.0, 24.0, 24.0]];
+const DENSITY_NB: [[f64; 4]; 2] = [[24.0, 0.0, 24.0, 0.0], [8.0, 24.0, 24.0, 24.0]];
+/// A water particle's transport: a water neighbour's rho, a porous one's v and rho_kin.
+const TRANSPORT_NB: [f64; 4] = [4.0, 20.0, 0.0, 20.0];
 const MOMENTUM_NB: [[f64; 4]; 2] = [[40.0, 24.0, 16.0, 24.0], [40.0, 40.0, 16.0, 16.0]];
 const DRAG_NB: [[f64; 4]; 2] = [[0.0, 32.0, 0.0, 32.0], [48.0, 0.0, 0.0, 0.0]];
 /// Per cell row (two `start` reads) and per candidate (its record `cand[t]`: position bits,
@@ -108,6 +110,13 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                     + cells * (8.0 + 8.0 + if levels > 1 { 8.0 } else { 0.0 });
                 ([own, 0.0], 2 + 2 * levels, 2)
             }
+            // Water only (the others write the free transport): pos, kind, v; the transport
+            // and u written; a neighbour's rho or (porous) v and rho_kin.
+            "pore_transport" => {
+                let rows = nw * (c.rows * ROW_B + c.candidates * CANDIDATE_B);
+                let nbs: f64 = (0..4).map(|k| c.neighbours[0][k] * TRANSPORT_NB[k]).sum();
+                ([nw * 52.0 + (n - nw) * 20.0, rows + nw * nbs], 1, 0)
+            }
             // Water only (the others write their zero): pos, rho, kind; a water neighbour's
             // rho; the gradient written.
             "density_gradient" => {
@@ -121,7 +130,7 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                     0,
                 )
             }
-            // 36 B own, 40 B written per mobile particle; kind and the writes otherwise; with
+            // 36 B own, 24 B written per mobile particle; kind and the writes otherwise; with
             // the renormalised delta-SPH a water pair also reads both gradients.
             "density_strain_rate" => {
                 let (own_g, nb_g) = if renormalised_delta(p) {
@@ -129,7 +138,7 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                 } else {
                     (0.0, 0.0)
                 };
-                let own = nm * 76.0 + other * 44.0 + own_g;
+                let own = nm * 60.0 + other * 28.0 + own_g;
                 ([own, scan + nb(&DENSITY_NB) + nb_g], 1, 0)
             }
             "stress_rate" => ([ns * 36.0 + (n - ns) * 4.0 + n * 16.0, 0.0], 1, 0),
@@ -272,16 +281,31 @@ mod tests {
             .find(|q| q.pass == "density_strain_rate")
             .unwrap();
         let calls = density.calls_per_step as f64;
-        assert_eq!(density.cached_bytes, calls * 76.0);
-        // 76 own, 3 rows of 8, 30 candidates of 16, 10 water neighbours of 24.
+        assert_eq!(density.cached_bytes, calls * 60.0);
+        // 60 own, 3 rows of 8, 30 candidates of 16, 10 water neighbours of 24.
         assert_eq!(
             density.streamed_bytes,
-            calls * (76.0 + 24.0 + 480.0 + 240.0)
+            calls * (60.0 + 24.0 + 480.0 + 240.0)
+        );
+        // The water's transport: 52 own, the same scan, 10 water neighbours' rho of 4.
+        let transport = m
+            .passes
+            .iter()
+            .find(|q| q.pass == "pore_transport")
+            .unwrap();
+        assert_eq!(transport.cached_bytes, calls * 52.0);
+        assert_eq!(
+            transport.streamed_bytes,
+            calls * (52.0 + 24.0 + 480.0 + 40.0)
         );
         // Twice the neighbours: 24 B more per added water neighbour and call.
         c.neighbours[0][0] = 20.0;
-        let d2 = model(&c, &p).passes[1].streamed_bytes;
-        assert_eq!(d2 - density.streamed_bytes, calls * 240.0);
+        let m2 = model(&c, &p);
+        let d2 = m2.passes.iter().find(|q| q.pass == "density_strain_rate");
+        assert_eq!(
+            d2.unwrap().streamed_bytes - density.streamed_bytes,
+            calls * 240.0
+        );
         let total: f64 = m.passes.iter().map(|q| q.streamed_bytes).sum();
         assert_eq!(m.streamed_bytes, total);
         assert!(m.projected[1] > m.projected[0] && m.projected[0] > 0.0);

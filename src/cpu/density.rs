@@ -15,18 +15,16 @@
 //! - Pore pressure at a soil particle: the Shepard average of the pressure of the water
 //!   particles around it; the soil momentum takes the pore-pressure gradient in difference
 //!   form from it (zeroth-order consistent).
-//! - Transport at a water particle ([n, v_s, f/n̄], `solver::transport`): the porosity and
-//!   the skeleton's velocity there, from the soil's and the water's cover of its support and
-//!   the soil particles' porosity (`physics::skeleton_porosity` of their `rho_kin`).
+//!
+//! The water's u is that of this evaluation's transport (`cpu::pore_transport`, run first).
 
 use super::{particle_terms, Rates};
 use crate::physics::kernel::{gradient_correctable, gradient_correction};
 use crate::physics::{
-    is_boundary, is_mobile, is_porous, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
+    is_boundary, is_mobile, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
     DELTA_RENORMALISED, KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
 };
 use crate::solver::grid::Grid;
-use crate::solver::transport::water_transport;
 use crate::state::State;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -60,9 +58,8 @@ pub fn delta_diffusion(
 }
 
 // CPU only: the per-particle body that the shader runs inline in density_strain_rate.
-/// Per particle: (D rho / Dt, velocity gradient, pore pressure, transport). The pore
-/// pressure is that at a soil particle; transport is [n, v_s] at a water particle
-/// (`solver::transport`). `terms` are `cpu::particle_terms`.
+/// Per particle: (D rho / Dt, velocity gradient, pore pressure). The pore pressure is that
+/// at a soil particle. `terms` are `cpu::particle_terms`.
 #[inline]
 fn particle(
     i: usize,
@@ -71,10 +68,10 @@ fn particle(
     grad_rho: &[Vec2],
     grid: &Grid,
     p: &Params,
-) -> (f32, [f32; 4], f32, [f32; 4]) {
+) -> (f32, [f32; 4], f32) {
     let ki = st.kind[i];
     if !is_mobile(ki) {
-        return (0.0, [0.0; 4], 0.0, FREE);
+        return (0.0, [0.0; 4], 0.0);
     }
     let water = ki == KIND_WATER;
     let (mass, rho_i, vi, ui) = (
@@ -93,8 +90,6 @@ fn particle(
     let mut l = [0.0f32; 4];
     let mut pw_sum = 0.0f32;
     let mut w_sum = 0.0f32;
-    let (mut soil_cover, mut soil_vel, mut soil_solid) = (0.0f32, Vec2::ZERO, 0.0f32);
-    let mut water_cover = 0.0f32;
     // The soil's kernel-gradient correction (physics::kernel::gradient_correction): M, and
     // the velocity differences against the bare gradient for the density rate.
     let correct = ki == KIND_SOIL && p.soil_gradient == SOIL_GRADIENT_CORRECTED;
@@ -149,14 +144,6 @@ fn particle(
             l[1] += dv.x * gv.y;
             l[2] += dv.y * gv.x;
             l[3] += dv.y * gv.y;
-            if same && water {
-                water_cover += w_ij * terms[j][0];
-            }
-        } else if water && is_porous(kj) {
-            let w = w_ij * (p.dx * p.dx);
-            soil_cover += w;
-            soil_vel += st.vel[j] * w;
-            soil_solid += w * (1.0 - terms[j][1]);
         } else if !water && kj == KIND_WATER {
             let w = w_ij * terms[j][0];
             pw_sum += w * st.pressure[j];
@@ -164,8 +151,7 @@ fn particle(
         }
     });
     if water {
-        let t = water_transport(soil_cover, soil_vel, soil_solid, water_cover);
-        return (drho, l, 0.0, t);
+        return (drho, l, 0.0);
     }
     let pore = if w_sum > 0.0 { pw_sum / w_sum } else { 0.0 };
     if correct && gradient_correctable(m) {
@@ -178,13 +164,10 @@ fn particle(
             l[2] * inv[1] + l[3] * inv[3],
         ];
         let tr = dvg[0] * inv[0] + dvg[1] * inv[2] + dvg[2] * inv[1] + dvg[3] * inv[3];
-        return (-mass * tr, l, pore, FREE);
+        return (-mass * tr, l, pore);
     }
-    (drho, l, pore, FREE)
+    (drho, l, pore)
 }
-
-/// The transport of free water and of every other kind: n = 1, no skeleton.
-const FREE: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 
 pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates) {
     let mut terms = std::mem::take(&mut out.terms);
@@ -195,10 +178,9 @@ pub fn density_strain_rate(st: &State, grid: &Grid, p: &Params, out: &mut Rates)
         .par_iter_mut()
         .zip(out.grad_v.par_iter_mut())
         .zip(out.pore_p.par_iter_mut())
-        .zip(out.transport.par_iter_mut())
         .enumerate()
-        .for_each(|(i, (((drho, gv), pore), t))| {
-            (*drho, *gv, *pore, *t) = particle(i, st, &terms, &out_grad_rho, grid, p);
+        .for_each(|(i, ((drho, gv), pore))| {
+            (*drho, *gv, *pore) = particle(i, st, &terms, &out_grad_rho, grid, p);
         });
     out.terms = terms;
     out.grad_rho = out_grad_rho;

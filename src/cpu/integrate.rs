@@ -11,7 +11,8 @@
 //! were), its Update phi^{n+1} = phi^n + dt F for phi in (rho, rho_kin, S) (x, v as they
 //! were), its StaggeredKick v^{n+1} = v^{n+1/2} + dt/2 a^{n+1} (the rest as it was).
 //! u is the velocity a particle moves with: v, or for water its
-//! transport velocity from the stage's n and v_s (`solver::transport`), stored as `vel_adv`.
+//! transport velocity from the stage's n and v_s (`solver::transport`), stored as `vel_adv`
+//! (the next evaluation's `cpu::pore_transport` renews the water's at its own positions).
 //! After each stage the EOS gives the pressures (32, 35) and the soil stress is returned to
 //! the Mohr-Coulomb cap. The kinematic density `rho_kin` takes the same rate as rho and
 //! neither cap below (the porosity follows it, `physics::skeleton_porosity`). x, rho and

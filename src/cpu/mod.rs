@@ -4,17 +4,18 @@
 //!
 //! One step (predictor-corrector, eqs. 31-35):
 //!   [grid -> soil_filter, every `filter_every` steps ->]
-//!   grid -> density_strain_rate -> stress_rate -> momentum -> time_step ->
-//!   integrate(Predictor) -> grid -> density_strain_rate -> stress_rate -> momentum ->
-//!   integrate(Corrector)
+//!   grid -> pore_transport -> density_strain_rate -> stress_rate -> momentum -> time_step ->
+//!   integrate(Predictor) -> grid -> pore_transport -> density_strain_rate -> stress_rate ->
+//!   momentum -> integrate(Corrector)
 //! (with `water.delta_form = "renormalised"` density_gradient before each
 //! density_strain_rate)
 //! or (leapfrog, `solver::schedule`, the rates carried from the step before)
 //!   [grid -> soil_filter ->] time_step -> integrate(KickDrift), keep_half -> grid ->
-//!   density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
+//!   pore_transport -> density_strain_rate -> stress_rate -> momentum -> integrate(Kick)
 //! or (staggered leapfrog, the same carried rates)
-//!   [grid -> soil_filter ->] time_step -> integrate(Drift) -> grid -> density_strain_rate ->
-//!   stress_rate -> integrate(Update) -> momentum -> integrate(StaggeredKick)
+//!   [grid -> soil_filter ->] time_step -> integrate(Drift) -> grid -> pore_transport ->
+//!   density_strain_rate -> stress_rate -> integrate(Update) -> momentum ->
+//!   integrate(StaggeredKick)
 //! with `run.drag = "implicit"` the drag pass (`drag`) after each momentum, and the EOS and
 //! the Mohr-Coulomb return at the end of each integrate. The step itself is
 //! `solver::CpuSolver::step`; this module owns the per-particle rates the passes write.
@@ -28,6 +29,7 @@ pub mod grid;
 pub mod inflow;
 pub mod integrate;
 pub mod momentum;
+pub mod pore_transport;
 pub mod solver;
 pub mod stress;
 pub mod timestep;

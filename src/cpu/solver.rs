@@ -4,7 +4,8 @@
 //! for the run loop.
 
 use super::{
-    density, density_gradient, drag, filter, inflow, integrate, momentum, stress, timestep, Rates,
+    density, density_gradient, drag, filter, inflow, integrate, momentum, pore_transport, stress,
+    timestep, Rates,
 };
 use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
@@ -67,15 +68,17 @@ impl CpuSolver {
         }
     }
 
-    /// All rates of `state` (grid, density, strain rate, stress rate, momentum, the
-    /// implicit drag).
-    pub fn compute_rates(state: &State, grid: &mut Grid, p: &Params, rates: &mut Rates) {
+    /// All rates of `state` (grid, the water's transport and u, density, strain rate, stress
+    /// rate, momentum, the implicit drag).
+    pub fn compute_rates(state: &mut State, grid: &mut Grid, p: &Params, rates: &mut Rates) {
         grid.build(&state.pos, &state.kind, p);
+        pore_transport::pore_transport(state, grid, p, rates);
         Self::rates_on_grid(state, [&state.vel, &state.vel], grid, p, rates);
     }
 
-    /// The rates of `state` with `grid` already built on its positions; the momentum pass's
-    /// drag on the velocities `drag_vel[0]`, the implicit drag pass's on `drag_vel[1]`.
+    /// The rates of `state` with `grid` already built on its positions and the water's
+    /// transport and u of them (`pore_transport`); the momentum pass's drag on the
+    /// velocities `drag_vel[0]`, the implicit drag pass's on `drag_vel[1]`.
     fn rates_on_grid(
         state: &State,
         drag_vel: [&[Vec2]; 2],
@@ -108,6 +111,8 @@ impl CpuSolver {
             t0.elapsed().as_secs_f64() / reps as f64
         };
         let t_grid = timed(&mut || grid.build(&st.pos, &st.kind, &p));
+        // On the copy: the pass writes the water's u.
+        let t_transport = timed(&mut || pore_transport::pore_transport(&mut out, grid, &p, rates));
         let t_gradient = if renormalised_delta(&p) {
             timed(&mut || density_gradient::density_gradient(st, grid, &p, rates))
         } else {
@@ -123,7 +128,15 @@ impl CpuSolver {
         let t_int =
             timed(&mut || integrate::integrate(st, rates, dt, Stage::Predictor, &p, &mut out));
         let t = [
-            t_grid, t_gradient, t_density, t_stress, t_momentum, t_drag, t_dt, t_int,
+            t_grid,
+            t_transport,
+            t_gradient,
+            t_density,
+            t_stress,
+            t_momentum,
+            t_drag,
+            t_dt,
+            t_int,
         ];
         PASSES
             .iter()
@@ -201,6 +214,7 @@ impl CpuSolver {
         let p = self.params;
         self.grid.build(&self.state.pos, &self.state.kind, &p);
         self.filter_if_due();
+        pore_transport::pore_transport(&mut self.state, &self.grid, &p, &mut self.rates);
         let v = &self.state.vel;
         Self::rates_on_grid(&self.state, [v, v], &self.grid, &p, &mut self.rates);
         let (dt, capped) = self.choose_dt(dt_cap)?;
@@ -217,6 +231,7 @@ impl CpuSolver {
         );
         // The implicit drag on v^n (`cpu::drag`).
         self.grid.build(&self.state.pos, &self.state.kind, &p);
+        pore_transport::pore_transport(&mut self.state, &self.grid, &p, &mut self.rates);
         let v = [&self.state.vel[..], &self.start.vel[..]];
         Self::rates_on_grid(&self.state, v, &self.grid, &p, &mut self.rates);
         integrate::integrate(

@@ -8,8 +8,8 @@ use super::util::ParticlePass;
 
 /// Bindings: 0 params (uniform); 1 pos, 2 vel, 3 rho, 4 pressure, 5 kind, 6 start, 7 cand,
 /// 8 grad_rho (read; only with the renormalised delta-SPH, `gpu::density_gradient`); 9 drho
-/// (.x of `drho_seep`), 10 grad_v, 11 pore_p, 12 transport (write); 13 the gate
-/// (`util::ParticlePass`). `vel` holds (v, u).
+/// (.x of `drho_seep`), 10 grad_v, 11 pore_p (write); 12 the gate (`util::ParticlePass`).
+/// `vel` holds (v, u), u of this evaluation's transport (`gpu::pore_transport`).
 pub struct DensityStrainRate {
     pub pass: ParticlePass,
 }
@@ -17,7 +17,7 @@ pub struct DensityStrainRate {
 impl DensityStrainRate {
     pub fn new(device: &wgpu::Device, wg: u32) -> DensityStrainRate {
         DensityStrainRate {
-            pass: ParticlePass::new(device, shader::DENSITY, "density_strain_rate", wg, 8, 4),
+            pass: ParticlePass::new(device, shader::DENSITY, "density_strain_rate", wg, 8, 3),
         }
     }
 
@@ -44,7 +44,6 @@ impl DensityStrainRate {
                 &out.drho_seep,
                 &out.grad_v,
                 &out.pore_p,
-                &out.transport,
             ],
             gate,
         )

@@ -16,6 +16,7 @@ pub mod grid;
 pub mod inflow;
 pub mod integrate;
 pub mod momentum;
+pub mod pore_transport;
 pub mod scan;
 pub mod shader;
 pub mod solver;

@@ -15,6 +15,8 @@ pub const HASH_COUNT: &str = include_str!("../../shaders/hash_count.wgsl");
 pub const SCAN: &str = include_str!("../../shaders/scan.wgsl");
 /// Pass 3 of the grid: particle indices in cell order, ascending inside a cell.
 pub const SCATTER: &str = include_str!("../../shaders/scatter.wgsl");
+/// The water's transport and transport velocity of the evaluation (cpu::pore_transport).
+pub const PORE_TRANSPORT: &str = include_str!("../../shaders/pore_transport.wgsl");
 /// The water's renormalised density gradient (cpu::density_gradient).
 pub const DENSITY_GRADIENT: &str = include_str!("../../shaders/density_gradient.wgsl");
 /// Density rate, velocity gradient and pore pressure (cpu::density).
@@ -57,6 +59,7 @@ pub fn all_composed() -> Vec<(&'static str, String)> {
         ("hash_count.wgsl", compose(HASH_COUNT, WG_PARTICLES)),
         ("scan.wgsl", compose(SCAN, WG_SCAN)),
         ("scatter.wgsl", compose(SCATTER, WG_PARTICLES)),
+        ("pore_transport.wgsl", compose(PORE_TRANSPORT, WG_PARTICLES)),
         (
             "density_gradient.wgsl",
             compose(DENSITY_GRADIENT, WG_PARTICLES),

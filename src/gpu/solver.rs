@@ -13,8 +13,9 @@
 //!   integrate(Kick, k -> o)
 //! and y^{n+1} is in set o; the staggered leapfrog's step is in `leapfrog`. With `run.drag = "implicit"` the drag pass follows each momentum
 //! (`gpu::drag`): on set k's own velocities in the predictor, on set k's (v^n, the start) in
-//! the corrector, on the half kick in k in the leapfrog (`groups::RateGroups`); with the
-//! renormalised delta-SPH the density gradient pass precedes each density pass. The gate
+//! the corrector, on the half kick in k in the leapfrog (`groups::RateGroups`); the water's
+//! transport pass (`gpu::pore_transport`) precedes each density pass, and with the
+//! renormalised delta-SPH the density gradient pass follows it. The gate
 //! (`util::ParticlePass`) keeps the carried rates through the dt = 0 steps a batch records
 //! past its target. Every bind group is built once. Steps are recorded in batches into one
 //! command encoder; between batches only the 64-byte clock is read back, and the particle
@@ -41,6 +42,7 @@ use super::grid::{GpuGrid, GridPasses};
 use super::inflow::Inflow;
 use super::integrate::{stage_index, Integrate, Stage, STAGES};
 use super::momentum::Momentum;
+use super::pore_transport::PoreTransport;
 use super::shader::WG_PARTICLES;
 use super::stress::StressRate;
 use super::timestep::{Clock, TimeStep};
@@ -58,6 +60,7 @@ pub const MAX_BATCH: u64 = 64;
 
 struct Passes {
     grid: GridPasses,
+    pore_transport: PoreTransport,
     /// Only with the renormalised delta-SPH (`solver::renormalised_delta`).
     density_gradient: Option<DensityGradient>,
     density: DensityStrainRate,
@@ -129,6 +132,7 @@ impl GpuSolver {
         let flow = InflowState::new(&state);
         let passes = Passes {
             grid: GridPasses::new(device),
+            pore_transport: PoreTransport::new(device, wg),
             density_gradient: renormalised_delta(&params).then(|| DensityGradient::new(device, wg)),
             density: DensityStrainRate::new(device, wg),
             stress: StressRate::new(device, wg),
@@ -218,10 +222,9 @@ impl GpuSolver {
         })
     }
 
-    /// Record the rates of set k: [density gradient,] density + strain rate, stress rate,
-    /// momentum, the
-    /// implicit drag (on the other set's velocities, the start of the step's, when
-    /// `drag_on_start`: `cpu::drag`).
+    /// Record the rates of set k: the water's transport and u, [density gradient,] density
+    /// and strain rate, stress rate, momentum, the implicit drag (on the other set's
+    /// velocities, the start of the step's, when `drag_on_start`: `cpu::drag`).
     pub(super) fn record_rates(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
@@ -229,6 +232,9 @@ impl GpuSolver {
         drag_on_start: bool,
     ) {
         let g = &self.rate_groups[k];
+        self.passes
+            .pore_transport
+            .encode(pass, &g.pore_transport, self.n);
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.density_gradient) {
             d.encode(pass, bg, self.n);
         }

@@ -36,8 +36,9 @@ use glam::Vec2;
 /// The passes of a step as `pass_times` (both backends) reports them, with the number of
 /// calls one predictor-corrector step with the implicit drag makes of each (the module
 /// doc's order).
-pub const PASSES: [(&str, u32); 8] = [
+pub const PASSES: [(&str, u32); 9] = [
     ("grid", 2),
+    ("pore_transport", 2),
     ("density_gradient", 2),
     ("density_strain_rate", 2),
     ("stress_rate", 2),

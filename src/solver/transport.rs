@@ -1,6 +1,7 @@
-//! The transport velocity of the water, shared by both backends (`cpu::density` gathers the
-//! sums, shaders/density.wgsl the same; `cpu::integrate` and integrate.wgsl move the water
-//! with it). docs/model.md "Pore water" says why.
+//! The transport velocity of the water, shared by both backends (`cpu::pore_transport`
+//! gathers the sums at each evaluation's positions and sets u from them, before the
+//! continuity reads it, shaders/pore_transport.wgsl the same; `cpu::integrate` and
+//! integrate.wgsl move the water with it). docs/model.md "Pore water" says why.
 //!
 //! A water particle stands for a volume of the mixture, not a parcel of water: it moves
 //! with the mixture's volume flux u = v_s + n (v - v_s), the skeleton's velocity plus Darcy's

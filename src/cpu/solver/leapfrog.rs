@@ -2,7 +2,9 @@
 //! the staggered leapfrog's, the twins of `gpu::solver::leapfrog`.
 
 use super::CpuSolver;
-use crate::cpu::{density, density_gradient, drag, filter, integrate, momentum, stress};
+use crate::cpu::{
+    density, density_gradient, drag, filter, integrate, momentum, pore_transport, stress,
+};
 use crate::solver::{is_filter_step, renormalised_delta, Stage, StepError};
 
 impl CpuSolver {
@@ -11,7 +13,7 @@ impl CpuSolver {
     fn one_evaluation_start(&mut self, dt_cap: f64) -> Result<(f32, bool), StepError> {
         let p = self.params;
         if !self.rates_ready {
-            Self::compute_rates(&self.state, &mut self.grid, &p, &mut self.rates);
+            Self::compute_rates(&mut self.state, &mut self.grid, &p, &mut self.rates);
             self.rates_ready = true;
         }
         if is_filter_step(self.steps, &p) {
@@ -42,6 +44,7 @@ impl CpuSolver {
         integrate::keep_half(&mut self.start, &self.rates, dt);
         // The drag on the half kick's velocities (`solver::schedule`).
         self.grid.build(&self.state.pos, &self.state.kind, &p);
+        pore_transport::pore_transport(&mut self.state, &self.grid, &p, &mut self.rates);
         let v = &self.start.vel;
         Self::rates_on_grid(&self.state, [v, v], &self.grid, &p, &mut self.rates);
         integrate::integrate(
@@ -72,6 +75,7 @@ impl CpuSolver {
         );
         integrate::integrate(start, rates, dt, Stage::Drift, &p, st);
         grid.build(&st.pos, &st.kind, &p);
+        pore_transport::pore_transport(st, grid, &p, rates);
         if renormalised_delta(&p) {
             density_gradient::density_gradient(st, grid, &p, rates);
         }

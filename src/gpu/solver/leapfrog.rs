@@ -60,6 +60,9 @@ impl GpuSolver {
         });
         let g = &self.rate_groups[o];
         let [density, stress, momentum] = &g.gated;
+        self.passes
+            .pore_transport
+            .encode(&mut pass, &g.gated_pore_transport, self.n);
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.gated_density_gradient) {
             d.encode(&mut pass, bg, self.n);
         }
@@ -75,7 +78,7 @@ impl GpuSolver {
     }
 
     /// The staggered leapfrog's step (`solver::schedule`, `cpu::CpuSolver`'s twin):
-    ///   timestep(k) integrate(Drift, k -> o) | grid(o) | density(o) stress(o), gated |
+    ///   timestep(k) integrate(Drift, k -> o) | grid(o) | pore_transport(o) density(o) stress(o), gated |
     ///   integrate(Update, o -> k) momentum(k on grid o) [drag(k)], gated |
     ///   integrate(StaggeredKick, k -> o)
     pub(super) fn record_staggered_step(
@@ -93,6 +96,9 @@ impl GpuSolver {
         });
         let g = &self.rate_groups[o];
         let [density, stress, _] = &g.gated;
+        self.passes
+            .pore_transport
+            .encode(&mut pass, &g.gated_pore_transport, self.n);
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.gated_density_gradient) {
             d.encode(&mut pass, bg, self.n);
         }

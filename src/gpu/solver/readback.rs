@@ -36,8 +36,13 @@ impl GpuSolver {
                 in_pass(enc, &|pass| d.encode(pass, bg, n));
             }
         };
-        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 8] = [
+        let records: [&dyn Fn(&mut wgpu::CommandEncoder); 9] = [
             &|enc| self.grids[k].encode(&ps.grid, enc),
+            &|enc| {
+                in_pass(enc, &|pass| {
+                    ps.pore_transport.encode(pass, &g.pore_transport, n)
+                })
+            },
             &gradient,
             &|enc| in_pass(enc, &|pass| ps.density.encode(pass, &g.density, n)),
             &|enc| in_pass(enc, &|pass| ps.stress.encode(pass, &g.stress, n)),
@@ -64,7 +69,7 @@ impl GpuSolver {
                 .map(|_| ())
                 .map_err(|e| format!("waiting for the GPU failed: {e}"))
         };
-        let mut times = Vec::with_capacity(8);
+        let mut times = Vec::with_capacity(9);
         let mut fault = None;
         for record in records {
             // Drain earlier work so that only this pass is timed.
