@@ -72,6 +72,8 @@ struct Params {
     soil_gradient: u32,
     // 0 hydrostatic, 1 renormalised (density_gradient.wgsl; cpu::density::delta_diffusion).
     delta_form: u32,
+    // 1: no porous particle, the hosts skip pore_transport.wgsl (physics::Params::no_porous).
+    no_porous: u32,
 }
 
 // Params::drag (physics::drag): with the implicit drag the momentum pass leaves the drag

@@ -885,7 +885,6 @@ fn bench_json_has_the_documented_fields_and_passes() {
         names,
         [
             "grid",
-            "pore_transport",
             "density_strain_rate",
             "stress_rate",
             "momentum",
@@ -911,15 +910,15 @@ fn bench_json_has_the_documented_fields_and_passes() {
         .sum();
     assert!((sum - cost["streamed_bytes"].as_f64().unwrap()).abs() < 1e-6 * sum);
     assert!(cost["cached_bytes"].as_f64().unwrap() < sum);
-    // The default leapfrog's step: the grid's 6, one for each rate pass (the water's
-    // transport among them), 3 for the time step, 2 integrations (the predictor-corrector's:
-    // 19 here).
+    // The default leapfrog's step: the grid's 6, one for each rate pass (no water's
+    // transport pass: the case has no soil), 3 for the time step, 2 integrations (the
+    // predictor-corrector's: 17 here).
     let dispatches: u64 = rows
         .iter()
         .map(|p| p["dispatches_per_step"].as_u64().unwrap())
         .sum();
     assert_eq!(cost["dispatches_per_step"].as_u64().unwrap(), dispatches);
-    assert!(dispatches >= 15, "{cost}");
+    assert!(dispatches >= 14, "{cost}");
     assert!(cost["census"]["candidates"].as_f64().unwrap() > 0.0);
     let proj = cost["projected"].as_array().unwrap();
     assert!(proj[0].as_f64().unwrap() > 0.0 && proj[1].as_f64() > proj[0].as_f64());
@@ -953,6 +952,8 @@ fn bench_times_the_implicit_drag_pass() {
     assert_eq!(r["drag"], "implicit");
     let passes = r["passes"].as_array().expect("results[0].passes");
     let names: Vec<&str> = passes.iter().map(|p| p["pass"].as_str().unwrap()).collect();
+    // The case has soil: the water's transport pass runs, first after the grid.
+    assert_eq!(names[1], "pore_transport", "{names:?}");
     assert_eq!(names[4..6], ["momentum", "drag"], "{names:?}");
     assert_eq!(passes[5]["calls_per_step"], 2);
     assert!(passes[5]["ms_per_call"].as_f64().unwrap() > 0.0);

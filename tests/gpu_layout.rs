@@ -57,7 +57,7 @@ fn params_rust() -> Vec<(String, u32)> {
         inflow_x0, inflow_level0, inflow_rate, inflow_max, inflow_cols, outflow_x0,
         outflow_x1, outflow_y0, outflow_y1, erosion_gradient, rho_contact_s, filter_every,
         load_acc, load_y0, load_x0, load_x1, soil_walls, integrator, drag, soil_gradient,
-        delta_form)
+        delta_form, no_porous)
 }
 
 fn check_struct(

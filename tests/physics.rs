@@ -523,6 +523,29 @@ fn pore_water_moves_with_the_mixture_flux_of_the_evaluation() {
     assert_eq!(st.vel_adv[(12 * 24 + 12) as usize], Vec2::new(-0.5, 0.5));
 }
 
+/// The hosts skip the water's transport pass exactly where the case has no porous particle
+/// (`Params::no_porous`): there every transport is the free one and u = v without it.
+#[test]
+fn the_transport_pass_runs_where_there_is_soil() {
+    for (name, none) in [
+        ("hydrostatic", 1),
+        ("dam_break", 1),
+        ("column_collapse", 0),
+        ("quick_condition", 0),
+        ("kodaka2001", 0),
+    ] {
+        let path = common::root().join(format!("cases/{name}.toml"));
+        let c = case::load(&path).unwrap();
+        let s = sim::setup(&c);
+        assert_eq!(s.params.no_porous, none, "{name}");
+        assert_eq!(
+            seepsph::solver::has_pass(&s.params, "pore_transport"),
+            none == 0,
+            "{name}"
+        );
+    }
+}
+
 #[test]
 fn pair_forces_conserve_momentum_in_an_isolated_cluster() {
     let mut p = base_params(1.5);

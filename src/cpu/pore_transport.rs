@@ -19,6 +19,7 @@
 use super::Rates;
 use crate::physics::{is_porous, skeleton_porosity, Params, KIND_WATER};
 use crate::solver::grid::Grid;
+use crate::solver::has_pass;
 use crate::solver::transport::{transport_velocity, water_transport};
 use crate::state::State;
 use glam::Vec2;
@@ -52,6 +53,11 @@ fn particle(i: usize, st: &State, grid: &Grid, p: &Params) -> [f32; 4] {
 
 pub fn pore_transport(st: &mut State, grid: &Grid, p: &Params, out: &mut Rates) {
     out.transport.resize(st.len(), FREE);
+    if !has_pass(p, "pore_transport") {
+        // No soil: the transport stays the free one it was made with and u = v (the
+        // integrator's stages set it so).
+        return;
+    }
     let view: &State = st;
     out.transport
         .par_iter_mut()

@@ -114,7 +114,12 @@ impl GpuRates {
             grad_rho: storage_buffer(device, "grad_rho", n64 * 8),
             grad_v: storage_buffer(device, "grad_v", n64 * 16),
             pore_p: storage_buffer(device, "pore_p", n64 * 4),
-            transport: storage_buffer(device, "transport", n64 * 16),
+            // The free transport: what it stays where the case has no soil (no pass writes it).
+            transport: storage_init(
+                device,
+                "transport",
+                &vec![[1.0f32, 0.0, 0.0, 1.0]; n as usize],
+            ),
             dstress: storage_buffer(device, "dstress", n64 * 16),
             acc: storage_buffer(device, "acc", n64 * 8),
             drag_rate: storage_buffer(device, "drag_rate", n64 * 4),

@@ -50,7 +50,7 @@ use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::InflowState;
 use crate::solver::{
-    flow, is_filter_step, leapfrog, phases, renormalised_delta, staggered, StepError,
+    flow, has_pass, is_filter_step, leapfrog, phases, renormalised_delta, staggered, StepError,
 };
 use crate::state::State;
 use groups::RateGroups;
@@ -60,7 +60,8 @@ pub const MAX_BATCH: u64 = 64;
 
 struct Passes {
     grid: GridPasses,
-    pore_transport: PoreTransport,
+    /// Only where the case has soil (`solver::has_pass`).
+    pore_transport: Option<PoreTransport>,
     /// Only with the renormalised delta-SPH (`solver::renormalised_delta`).
     density_gradient: Option<DensityGradient>,
     density: DensityStrainRate,
@@ -132,7 +133,8 @@ impl GpuSolver {
         let flow = InflowState::new(&state);
         let passes = Passes {
             grid: GridPasses::new(device),
-            pore_transport: PoreTransport::new(device, wg),
+            pore_transport: has_pass(&params, "pore_transport")
+                .then(|| PoreTransport::new(device, wg)),
             density_gradient: renormalised_delta(&params).then(|| DensityGradient::new(device, wg)),
             density: DensityStrainRate::new(device, wg),
             stress: StressRate::new(device, wg),
@@ -232,9 +234,9 @@ impl GpuSolver {
         drag_on_start: bool,
     ) {
         let g = &self.rate_groups[k];
-        self.passes
-            .pore_transport
-            .encode(pass, &g.pore_transport, self.n);
+        if let (Some(t), Some(bg)) = (&self.passes.pore_transport, &g.pore_transport) {
+            t.encode(pass, bg, self.n);
+        }
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.density_gradient) {
             d.encode(pass, bg, self.n);
         }

@@ -32,6 +32,7 @@ pub fn setup(case: &CaseFile) -> Setup {
         );
     }
     params.n_particles = state.len() as u32;
+    params.no_porous = u32::from(!state.kind.iter().any(|&k| crate::physics::is_porous(k)));
     crate::case::load::apply(case, &state, &mut params);
     Setup {
         params,

@@ -69,9 +69,11 @@ pub fn passes(p: &Params) -> Vec<(&'static str, u32)> {
 }
 
 /// Whether a step of the case runs the pass `name` of `PASSES` (the drag pass only with the
-/// implicit drag, the density gradient only for the renormalised delta-SPH).
+/// implicit drag, the density gradient only for the renormalised delta-SPH, the water's
+/// transport only where there is soil).
 pub fn has_pass(p: &Params, name: &str) -> bool {
     match name {
+        "pore_transport" => p.no_porous == 0,
         "drag" => p.drag == DRAG_IMPLICIT,
         "density_gradient" => renormalised_delta(p),
         _ => true,

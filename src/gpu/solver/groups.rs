@@ -8,7 +8,8 @@ use crate::gpu::grid::GpuGrid;
 
 /// Bind groups of the rates computed from set k.
 pub(super) struct RateGroups {
-    pub pore_transport: wgpu::BindGroup,
+    /// None where the case has no soil (`solver::has_pass`).
+    pub pore_transport: Option<wgpu::BindGroup>,
     /// None unless the case uses the renormalised delta-SPH.
     pub density_gradient: Option<wgpu::BindGroup>,
     pub density: wgpu::BindGroup,
@@ -21,7 +22,7 @@ pub(super) struct RateGroups {
     /// density, stress, momentum gated by the clock (the leapfrog's evaluation).
     pub gated: [wgpu::BindGroup; 3],
     /// The water's transport of the leapfrog's evaluation, gated.
-    pub gated_pore_transport: wgpu::BindGroup,
+    pub gated_pore_transport: Option<wgpu::BindGroup>,
     /// The density gradient of the leapfrog's evaluation, gated.
     pub gated_density_gradient: Option<wgpu::BindGroup>,
     /// The implicit drag of the leapfrog's evaluation: gated, on the half kick.
@@ -45,9 +46,9 @@ impl RateGroups {
         let (st, other, grid, gate) = (&sets[k], &sets[1 - k], &grids[k], Some(clock));
         let drag = passes.drag.as_ref();
         let gradient = passes.density_gradient.as_ref();
-        let transport = &passes.pore_transport;
+        let transport = passes.pore_transport.as_ref();
         RateGroups {
-            pore_transport: transport.bind(device, st, grid, rates, None),
+            pore_transport: transport.map(|t| t.bind(device, st, grid, rates, None)),
             density_gradient: gradient.map(|d| d.bind(device, st, grid, rates, None)),
             density: passes.density.bind(device, st, grid, rates, None),
             stress: passes.stress.bind(device, st, rates, None),
@@ -63,7 +64,7 @@ impl RateGroups {
                     .momentum
                     .bind(device, st, grid, rates, Some(other), gate),
             ],
-            gated_pore_transport: transport.bind(device, st, grid, rates, gate),
+            gated_pore_transport: transport.map(|t| t.bind(device, st, grid, rates, gate)),
             gated_density_gradient: gradient.map(|d| d.bind(device, st, grid, rates, gate)),
             gated_drag: drag.map(|d| d.bind(device, st, grid, rates, Some(other), gate)),
             staggered: (

@@ -60,9 +60,9 @@ impl GpuSolver {
         });
         let g = &self.rate_groups[o];
         let [density, stress, momentum] = &g.gated;
-        self.passes
-            .pore_transport
-            .encode(&mut pass, &g.gated_pore_transport, self.n);
+        if let (Some(t), Some(bg)) = (&self.passes.pore_transport, &g.gated_pore_transport) {
+            t.encode(&mut pass, bg, self.n);
+        }
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.gated_density_gradient) {
             d.encode(&mut pass, bg, self.n);
         }
@@ -96,9 +96,9 @@ impl GpuSolver {
         });
         let g = &self.rate_groups[o];
         let [density, stress, _] = &g.gated;
-        self.passes
-            .pore_transport
-            .encode(&mut pass, &g.gated_pore_transport, self.n);
+        if let (Some(t), Some(bg)) = (&self.passes.pore_transport, &g.gated_pore_transport) {
+            t.encode(&mut pass, bg, self.n);
+        }
         if let (Some(d), Some(bg)) = (&self.passes.density_gradient, &g.gated_density_gradient) {
             d.encode(&mut pass, bg, self.n);
         }

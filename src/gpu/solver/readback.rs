@@ -31,6 +31,11 @@ impl GpuSolver {
                 in_pass(enc, &|pass| d.encode(pass, &groups[0], n));
             }
         };
+        let transport = |enc: &mut wgpu::CommandEncoder| {
+            if let (Some(t), Some(bg)) = (&ps.pore_transport, &g.pore_transport) {
+                in_pass(enc, &|pass| t.encode(pass, bg, n));
+            }
+        };
         let gradient = |enc: &mut wgpu::CommandEncoder| {
             if let (Some(d), Some(bg)) = (&ps.density_gradient, &g.density_gradient) {
                 in_pass(enc, &|pass| d.encode(pass, bg, n));
@@ -38,11 +43,7 @@ impl GpuSolver {
         };
         let records: [&dyn Fn(&mut wgpu::CommandEncoder); 9] = [
             &|enc| self.grids[k].encode(&ps.grid, enc),
-            &|enc| {
-                in_pass(enc, &|pass| {
-                    ps.pore_transport.encode(pass, &g.pore_transport, n)
-                })
-            },
+            &transport,
             &gradient,
             &|enc| in_pass(enc, &|pass| ps.density.encode(pass, &g.density, n)),
             &|enc| in_pass(enc, &|pass| ps.stress.encode(pass, &g.stress, n)),
