@@ -33,7 +33,7 @@ fn pore_transport(
         return;
     }
     if kind[i] != KIND_WATER {
-        transport_out[i] = vec4<f32>(1.0, 0.0, 0.0, 1.0);
+        transport_out[i] = FREE;
         return;
     }
     let xi = pos[i];

@@ -4,12 +4,14 @@
 // The water's transport (src/solver/transport.rs, same names and operations): the cover
 // ratio above which a water particle is inside the soil,
 const FULL_COVER: f32 = 0.95;
+// and the transport of free water and of every other kind (solver::transport::FREE).
+const FREE: vec4<f32> = vec4<f32>(1.0, 0.0, 0.0, 1.0);
 
 // [n, v_s.x, v_s.y, f / n_soil] of a water particle from its soil cover, the soil's sums of
 // dx^2 W v and dx^2 W (1 - n_i), and its water cover.
 fn water_transport(soil_cover: f32, soil_vel: vec2<f32>, soil_solid: f32, water_cover: f32) -> vec4<f32> {
     if soil_cover <= 0.0 {
-        return vec4<f32>(1.0, 0.0, 0.0, 1.0);
+        return FREE;
     }
     let c = min(soil_cover / (water_cover * FULL_COVER), 1.0);
     let vs = soil_vel / soil_cover;

@@ -38,6 +38,7 @@ pub use driver::cpu_advance;
 pub use solver::CpuSolver;
 
 use crate::physics::{drag_coefficient, is_porous, skeleton_porosity, Params, KIND_WATER};
+use crate::solver::transport::FREE;
 use crate::solver::Carried;
 use crate::state::{reorder, State};
 use glam::Vec2;
@@ -51,9 +52,9 @@ pub struct Rates {
     pub grad_v: Vec<[f32; 4]>,
     /// Pore-water pressure interpolated at soil particles.
     pub pore_p: Vec<f32>,
-    /// At water particles: [n, v_s.x, v_s.y, water cover], the porosity and the skeleton's
-    /// velocity there, from which the transport velocity follows, and the water cover for
-    /// the drag (`solver::transport`).
+    /// At water particles: [n, v_s.x, v_s.y, f/n̄], the porosity and the skeleton's
+    /// velocity there, from which the transport velocity follows, and the drag's factor
+    /// (`solver::transport`; written by `pore_transport`); `FREE` elsewhere.
     pub transport: Vec<[f32; 4]>,
     pub dstress: Vec<[f32; 4]>,
     pub acc: Vec<Vec2>,
@@ -104,7 +105,7 @@ impl Rates {
             drho: vec![0.0; n],
             grad_v: vec![[0.0; 4]; n],
             pore_p: vec![0.0; n],
-            transport: vec![[1.0, 0.0, 0.0, 1.0]; n],
+            transport: vec![FREE; n],
             dstress: vec![[0.0; 4]; n],
             acc: vec![Vec2::ZERO; n],
             seep: vec![0.0; n],

@@ -20,13 +20,10 @@ use super::Rates;
 use crate::physics::{is_porous, skeleton_porosity, Params, KIND_WATER};
 use crate::solver::grid::Grid;
 use crate::solver::has_pass;
-use crate::solver::transport::{transport_velocity, water_transport};
+use crate::solver::transport::{transport_velocity, water_transport, FREE};
 use crate::state::State;
 use glam::Vec2;
 use rayon::prelude::*;
-
-/// The transport of free water and of every other kind: n = 1, no skeleton.
-pub const FREE: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 
 // CPU only: the per-particle body that the shader runs inline in pore_transport.
 /// The transport of particle i: the sums of `solver::transport` over its neighbours.

@@ -3,6 +3,7 @@
 
 use super::util::{storage_buffer, storage_init, uniform_init, Readback};
 use crate::physics::Params;
+use crate::solver::transport::FREE;
 use crate::state::State;
 
 /// Particle fields the passes read (one buffer per field).
@@ -115,11 +116,7 @@ impl GpuRates {
             grad_v: storage_buffer(device, "grad_v", n64 * 16),
             pore_p: storage_buffer(device, "pore_p", n64 * 4),
             // The free transport: what it stays where the case has no soil (no pass writes it).
-            transport: storage_init(
-                device,
-                "transport",
-                &vec![[1.0f32, 0.0, 0.0, 1.0]; n as usize],
-            ),
+            transport: storage_init(device, "transport", &vec![FREE; n as usize]),
             dstress: storage_buffer(device, "dstress", n64 * 16),
             acc: storage_buffer(device, "acc", n64 * 8),
             drag_rate: storage_buffer(device, "drag_rate", n64 * 4),
@@ -167,7 +164,7 @@ impl GpuRates {
         rb.read(device, queue, &self.grad_rho, self.n as usize)
     }
 
-    /// The density pass's transport ([n, v_s.x, v_s.y, f]) read back.
+    /// The transport pass's output ([n, v_s.x, v_s.y, f]) read back.
     pub fn read_transport(
         &self,
         device: &wgpu::Device,

@@ -161,9 +161,7 @@ pub struct Params {
     pub soil_gradient: u32,
     /// `DELTA_HYDROSTATIC` or `DELTA_RENORMALISED` (`cpu::density::delta_diffusion`).
     pub delta_form: u32,
-    /// 1 when the case has no porous particle (soil, sediment, held soil; none appears
-    /// later): the water's transport is the free one everywhere and the hosts skip the
-    /// transport pass (`solver::has_pass`); no shader reads it. 0 (the zeroed default): run it.
+    /// 1: no porous particle (none appears later); the hosts skip pore_transport (`has_pass`).
     pub no_porous: u32,
 }
 

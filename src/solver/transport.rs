@@ -27,6 +27,9 @@ use glam::Vec2;
 /// The cover ratio above which a water particle is inside the soil.
 pub const FULL_COVER: f32 = 0.95;
 
+/// The transport of free water and of every other kind: n = 1, no skeleton (u = v).
+pub const FREE: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
+
 /// [n, v_s.x, v_s.y, f / n̄] of a water particle from its gathered sums: the soil cover
 /// Σ dx² W, the soil's Σ dx² W v, its solids' Σ dx² W (1 − n_i) and the water cover
 /// Σ V_b W; f = c / Σ dx² W turns the drag's soil sum into c times the Shepard mean
@@ -39,7 +42,7 @@ pub fn water_transport(
     water_cover: f32,
 ) -> [f32; 4] {
     if soil_cover <= 0.0 {
-        return [1.0, 0.0, 0.0, 1.0];
+        return FREE;
     }
     let c = (soil_cover / (water_cover * FULL_COVER)).min(1.0);
     let vs = soil_vel / soil_cover;
