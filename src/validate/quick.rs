@@ -1,9 +1,13 @@
 //! Quick condition with a rising head (`cases/quick_condition.toml`): upward seepage through a
 //! free sand layer on a held filter, the upstream level raised slowly by `[inflow] rise_rate`,
 //! the downstream level held by an `[outflow]` weir. Measured: the gradient i across the
-//! layer (from the pore pressure of the water in it) at which the layer starts to lift (its
-//! mean uplift exceeds dx/2), against i_c = γ'/γw from the case's densities (`Derived`), within
-//! 10 %; and the layer's uplift when i first reaches 0.8 i_c, which must stay below dx/2.
+//! layer (from the pore pressure of the water in it) that the layer sustains before it lifts:
+//! the largest gradient reached before its mean uplift first exceeds dx/2, against
+//! i_c = γ'/γw from the case's densities (`Derived`), within 10 % (no lift by the end: NaN,
+//! a failure); and the layer's uplift when i first reaches 0.8 i_c, which must stay below
+//! dx/2. The gradient at the dx/2 crossing itself is reported too: it is read while the layer
+//! is already lifting, when the gradient has fallen from its peak because water reaches the
+//! widening gap under the layer only through the filter (docs/validation.md).
 
 use super::plot::{Plot, Style};
 use super::{CaseOutcome, Check, Ctx, ErrorKind};
@@ -60,9 +64,23 @@ pub fn mean_uplift(st: &State) -> f64 {
     }
 }
 
-/// From samples (t, i, uplift): the smoothed gradient at the first sample whose uplift
-/// exceeds `onset`, and the uplift at the first sample whose smoothed gradient reaches `i08`.
-pub fn onset(samples: &[(f64, f64, f64)], window: f64, onset: f64, i08: f64) -> (f64, f64, f64) {
+/// What `onset` reads from the samples.
+#[derive(Debug, Clone, Copy)]
+pub struct Onset {
+    /// Time of the first sample whose uplift exceeds the onset uplift (NaN: none).
+    pub t: f64,
+    /// The largest smoothed gradient up to that sample: the gradient the layer sustains.
+    pub i_peak: f64,
+    /// The smoothed gradient at that sample.
+    pub i_cross: f64,
+    /// The uplift at the first sample whose smoothed gradient reaches `i08`.
+    pub u08: f64,
+}
+
+/// From samples (t, i, uplift): the largest smoothed gradient up to the first sample whose
+/// uplift exceeds `onset` and the smoothed gradient there, and the uplift at the first sample
+/// whose smoothed gradient reaches `i08`. Without such a sample the gradients are NaN.
+pub fn onset(samples: &[(f64, f64, f64)], window: f64, onset: f64, i08: f64) -> Onset {
     let smooth = |k: usize| {
         let t = samples[k].0;
         let v: Vec<f64> = samples[..=k]
@@ -75,15 +93,26 @@ pub fn onset(samples: &[(f64, f64, f64)], window: f64, onset: f64, i08: f64) -> 
         v.iter().sum::<f64>() / v.len().max(1) as f64
     };
     let k_on = samples.iter().position(|s| s.2 > onset);
-    let (t_on, i_on) = match k_on {
-        Some(k) => (samples[k].0, smooth(k)),
-        None => (f64::NAN, f64::NAN),
+    let (t, i_peak, i_cross) = match k_on {
+        Some(k) => {
+            let peak = (0..=k)
+                .map(smooth)
+                .filter(|v| v.is_finite())
+                .fold(f64::NAN, f64::max);
+            (samples[k].0, peak, smooth(k))
+        }
+        None => (f64::NAN, f64::NAN, f64::NAN),
     };
     let u08 = (0..samples.len())
         .find(|&k| smooth(k) >= i08)
         .map(|k| samples[k].2)
         .unwrap_or(f64::NAN);
-    (t_on, i_on, u08)
+    Onset {
+        t,
+        i_peak,
+        i_cross,
+        u08,
+    }
 }
 
 pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
@@ -125,19 +154,28 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
     let (_r, _s, info) = ctx.run_sampled(&case, FILE, "run", &times, &mut |t, st| {
         samples.push((t, gradient(st, rho_w, g, bx), mean_uplift(st)));
     })?;
-    let (t_on, i_on, u08) = onset(&samples, WINDOW, ONSET_UPLIFT * dx, 0.8 * ic);
+    let on = onset(&samples, WINDOW, ONSET_UPLIFT * dx, 0.8 * ic);
     let checks = vec![
         Check::new(
-            "gradient i at lift onset vs i_c = γ'/γw",
-            i_on,
+            "largest gradient i before the layer lifts vs i_c = γ'/γw",
+            on.i_peak,
             ic,
             ErrorKind::Relative,
             Some(TOLERANCE),
             "",
         ),
         Check::new(
+            // The name this gradient was gated under until 2026-12-24 (kept for scripts).
+            "gradient i at lift onset vs i_c = γ'/γw",
+            on.i_cross,
+            ic,
+            ErrorKind::Relative,
+            None,
+            "",
+        ),
+        Check::new(
             "layer uplift / dx when i reaches 0.8 i_c",
-            u08 / dx,
+            on.u08 / dx,
             0.0,
             ErrorKind::Absolute,
             Some(ONSET_UPLIFT),
@@ -174,8 +212,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         runs: vec![info],
         notes: format!(
             "i = −dh/dy, least-squares over the water in the layer 2 dx inside its edges, \
-             h = p/(ρw g) + y, averaged over {WINDOW} s; onset = first output time with the \
-             free layer's mean uplift > {ONSET_UPLIFT} dx (t = {t_on:.3} s); i_c = {ic:.4}"
+             h = p/(ρw g) + y, averaged over {WINDOW} s; the largest i up to the first output \
+             time with the free layer's mean uplift > {ONSET_UPLIFT} dx (t = {:.3} s); \
+             i_c = {ic:.4}",
+            on.t
         ),
     })
 }
@@ -209,10 +249,41 @@ mod tests {
                 (t, i, if i > 0.9 { (i - 0.9) * 0.1 } else { 0.0 })
             })
             .collect();
-        let (t_on, i_on, u08) = onset(&s, 0.1, 0.0025, 0.8 * 0.9);
-        assert!((t_on - 0.93).abs() < 0.011, "{t_on}");
+        let on = onset(&s, 0.1, 0.0025, 0.8 * 0.9);
+        assert!((on.t - 0.93).abs() < 0.011, "{}", on.t);
         // Smoothing over 0.1 s lags the gradient by about half the window.
-        assert!((i_on - 0.885).abs() < 0.01, "{i_on}");
-        assert_eq!(u08, 0.0);
+        assert!((on.i_cross - 0.885).abs() < 0.01, "{}", on.i_cross);
+        // A rising gradient peaks where the uplift crosses.
+        assert_eq!(on.i_peak, on.i_cross);
+        assert_eq!(on.u08, 0.0);
+    }
+
+    #[test]
+    fn the_peak_gradient_before_a_lift_that_lowers_it() {
+        // i rises to 0.85 at t = 0.85 s, the layer starts to lift there, and while it lifts i
+        // falls to 0.75 by the time the uplift passes 0.0025.
+        let s: Vec<(f64, f64, f64)> = (0..200)
+            .map(|k| {
+                let t = 0.01 * k as f64;
+                let (i, u) = if t <= 0.85 {
+                    (t, 0.0)
+                } else {
+                    ((0.85 - (t - 0.85)).max(0.75), (t - 0.85) * 0.01)
+                };
+                (t, i, u)
+            })
+            .collect();
+        let on = onset(&s, 0.1, 0.0025, 0.8 * 0.9);
+        assert!((on.t - 1.1).abs() < 0.011, "{}", on.t);
+        assert!((on.i_peak - 0.83).abs() < 0.02, "{}", on.i_peak);
+        assert!(on.i_cross < 0.8, "{}", on.i_cross);
+    }
+
+    #[test]
+    fn no_lift_is_not_measured() {
+        let s: Vec<(f64, f64, f64)> = (0..100).map(|k| (0.01 * k as f64, 1.0, 0.0)).collect();
+        let on = onset(&s, 0.1, 0.0025, 0.8 * 0.9);
+        assert!(on.t.is_nan() && on.i_peak.is_nan() && on.i_cross.is_nan());
+        assert_eq!(on.u08, 0.0);
     }
 }
