@@ -8,10 +8,10 @@
 // The water's u (vel.zw) is that of this evaluation's transport (pore_transport.wgsl, first).
 
 // Params::soil_gradient (physics::SOIL_GRADIENT_CORRECTED): the free soil's kernel gradient
-// corrected; Params::delta_form (physics::DELTA_RENORMALISED): the water's density diffused
-// about the linear profile of density_gradient.wgsl's gradient. Only this pass reads them.
+// corrected; Params::delta_form other than physics::DELTA_HYDROSTATIC: the water's density
+// diffused about the linear profile of density_gradient.wgsl's gradient.
 const SOIL_GRADIENT_CORRECTED: u32 = 1u;
-const DELTA_RENORMALISED: u32 = 1u;
+const DELTA_HYDROSTATIC: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
@@ -26,8 +26,8 @@ const DELTA_RENORMALISED: u32 = 1u;
 @group(0) @binding(7) var<storage, read> cand: array<vec4<u32>>;
 // (drho, seep): this pass writes drho (.x), the momentum pass the seepage gradient (.y), so
 // that the integrate pass reads both from one binding (gpu::buffers::GpuRates::drho_seep).
-// The water's renormalised density gradient (density_gradient.wgsl), read only with
-// params.delta_form == DELTA_RENORMALISED.
+// The water's density gradient (density_gradient.wgsl), read only with
+// params.delta_form != DELTA_HYDROSTATIC.
 @group(0) @binding(8) var<storage, read> grad_rho: array<vec2<f32>>;
 @group(0) @binding(9) var<storage, read_write> drho_out: array<vec2<f32>>;
 @group(0) @binding(10) var<storage, read_write> grad_v_out: array<vec4<f32>>;
@@ -43,7 +43,7 @@ fn delta_diffusion(
     rho_i: f32, rho_j: f32, g_mean: vec2<f32>, d: vec2<f32>, r2: f32, f: f32, p: Params,
 ) -> f32 {
     var psi = 0.0;
-    if p.delta_form == DELTA_RENORMALISED {
+    if p.delta_form != DELTA_HYDROSTATIC {
         psi = rho_i - rho_j - (g_mean.x * d.x + g_mean.y * d.y);
     } else {
         let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w);
@@ -79,7 +79,7 @@ fn density_strain_rate(
     let xi = pos[i];
     // The particle's own density gradient, read once (density_gradient.wgsl).
     var grad_rho_i = vec2<f32>(0.0);
-    if water && params.delta_form == DELTA_RENORMALISED {
+    if water && params.delta_form != DELTA_HYDROSTATIC {
         grad_rho_i = grad_rho[i];
     }
     var drho = 0.0;
@@ -126,7 +126,7 @@ fn density_strain_rate(
                 drho = drho - mass * (du.x * g.x + du.y * g.y);
                 if same && water && params.delta_w > 0.0 {
                     var g_mean = vec2<f32>(0.0);
-                    if params.delta_form == DELTA_RENORMALISED {
+                    if params.delta_form != DELTA_HYDROSTATIC {
                         g_mean = 0.5 * (grad_rho_i + grad_rho[j]);
                     }
                     drho = drho + delta_diffusion(rho_i, rho[j].x, g_mean, d, r2, f, params);

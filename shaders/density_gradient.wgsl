@@ -1,10 +1,13 @@
 // The water's renormalised density gradient, the same computation and neighbour order as
 // cpu::density_gradient::density_gradient (Antuono et al. 2010), for the delta-SPH of
-// water.delta_form = "renormalised" (density.wgsl):
+// water.delta_form = "renormalised" and "renormalised_in_soil" (density.wgsl):
 //   G_i = M_i^-1 sum_j V_j (rho_j - rho_i) grad_i W_ij,
 //   M_i = -sum_j V_j (x_i - x_j) (x) grad_i W_ij
 // over the water neighbours; the hydrostatic gradient where M is not invertible
-// (gradient_correctable), zero at every other kind.
+// (gradient_correctable), zero at every other kind. With "renormalised_in_soil"
+// (physics::DELTA_RENORMALISED_IN_SOIL) free water (its transport's n = 1) takes the
+// hydrostatic gradient.
+const DELTA_RENORMALISED_IN_SOIL: u32 = 2u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;
@@ -14,9 +17,11 @@
 @group(0) @binding(4) var<storage, read> start: array<u32>;
 // The candidates in cell order (gpu::grid::GpuGrid::cand): position bits, kind, index.
 @group(0) @binding(5) var<storage, read> cand: array<vec4<u32>>;
-@group(0) @binding(6) var<storage, read_write> grad_rho_out: array<vec2<f32>>;
+// This evaluation's transport (pore_transport.wgsl): [n, v_s.x, v_s.y, f]; only n is read.
+@group(0) @binding(6) var<storage, read> transport: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> grad_rho_out: array<vec2<f32>>;
 // The gate (gpu::util::ParticlePass): with dt = 0 the pass writes nothing.
-@group(0) @binding(7) var<uniform> gate: Clock;
+@group(0) @binding(8) var<uniform> gate: Clock;
 
 // The hydrostatic density gradient d rho / dy = -rho0 g / c0^2
 // (cpu::density_gradient::hydrostatic_gradient).
@@ -37,6 +42,10 @@ fn density_gradient(
     }
     if kind[i] != KIND_WATER {
         grad_rho_out[i] = vec2<f32>(0.0);
+        return;
+    }
+    if params.delta_form == DELTA_RENORMALISED_IN_SOIL && transport[i].x >= 1.0 {
+        grad_rho_out[i] = hydrostatic_gradient(params);
         return;
     }
     let rho_i = rho[i].x;

@@ -595,11 +595,12 @@ fn integers_are_accepted_where_floats_are_expected() {
         "must be \"corrected\" or \"plain\"",
     );
     assert_valid(&set("water.delta_form", "\"renormalised\""));
+    assert_valid(&set("water.delta_form", "\"renormalised_in_soil\""));
     assert_bad(
         &set("water.delta_form", "\"antuono\""),
         "water.delta_form",
         "\"antuono\"",
-        "must be \"hydrostatic\" or \"renormalised\"",
+        "must be \"hydrostatic\", \"renormalised\" or \"renormalised_in_soil\"",
     );
     assert_valid(&set("soil.walls", "\"free_slip\""));
     assert_bad(

@@ -952,9 +952,14 @@ fn bench_times_the_implicit_drag_pass() {
     assert_eq!(r["drag"], "implicit");
     let passes = r["passes"].as_array().expect("results[0].passes");
     let names: Vec<&str> = passes.iter().map(|p| p["pass"].as_str().unwrap()).collect();
-    // The case has soil: the water's transport pass runs, first after the grid.
-    assert_eq!(names[1], "pore_transport", "{names:?}");
-    assert_eq!(names[4..6], ["momentum", "drag"], "{names:?}");
-    assert_eq!(passes[5]["calls_per_step"], 2);
-    assert!(passes[5]["ms_per_call"].as_f64().unwrap() > 0.0);
+    // The case has soil: the water's transport pass runs, first after the grid, and the
+    // default delta-SPH form's density gradient after it.
+    assert_eq!(
+        names[1..3],
+        ["pore_transport", "density_gradient"],
+        "{names:?}"
+    );
+    assert_eq!(names[5..7], ["momentum", "drag"], "{names:?}");
+    assert_eq!(passes[6]["calls_per_step"], 2);
+    assert!(passes[6]["ms_per_call"].as_f64().unwrap() > 0.0);
 }

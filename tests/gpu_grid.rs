@@ -470,7 +470,10 @@ fn density_parity(ctx: &GpuContext, p: &Params, st: &State, label: &str) {
 fn density_matches_cpu_on_kodaka() {
     let ctx = context();
     let s = sim::setup(&kodaka(0.005));
-    let p = s.params;
+    // The hydrostatic delta-SPH form as the base, whose density pass needs no gradient pass
+    // (the direct CPU calls below); the renormalised forms are compared at the end.
+    let mut p = s.params;
+    p.delta_form = seepsph::physics::DELTA_HYDROSTATIC;
     let mut st = s.state.clone();
     // Zero velocity (the initial state): only the delta-SPH term is non-zero.
     density_parity(&ctx, &p, &st, "kodaka at rest");
@@ -550,6 +553,35 @@ fn density_matches_cpu_on_kodaka() {
         "the renormalised form changed {changed} density rates only"
     );
     density_parity(&ctx, &rn, &st, "kodaka disturbed, renormalised delta-SPH");
+    // The renormalised form only where the water sees soil: free water (transport n = 1)
+    // takes the hydrostatic gradient, the pore water the renormalised one.
+    let mut rs = p;
+    rs.delta_form = seepsph::physics::DELTA_RENORMALISED_IN_SOIL;
+    let (mut e, mut f) = (Rates::new(st.len()), Rates::new(st.len()));
+    let cs = &mut st.clone();
+    pore_transport(cs, &g, &rs, &mut e);
+    pore_transport(cs, &g, &rn, &mut f);
+    density_gradient(cs, &g, &rs, &mut e);
+    density_gradient(cs, &g, &rn, &mut f);
+    let hydrostatic = seepsph::cpu::density_gradient::hydrostatic_gradient(&p);
+    let water: Vec<usize> = (0..st.len()).filter(|&i| st.kind[i] == 0).collect();
+    let (free, pore): (Vec<usize>, Vec<usize>) =
+        water.iter().partition(|&&i| e.transport[i][0] >= 1.0);
+    assert!(
+        free.len() > 50 && pore.len() > 50,
+        "{} {}",
+        free.len(),
+        pore.len()
+    );
+    assert!(free.iter().all(|&i| e.grad_rho[i] == hydrostatic));
+    assert!(free.iter().any(|&i| f.grad_rho[i] != hydrostatic));
+    assert!(pore.iter().all(|&i| e.grad_rho[i] == f.grad_rho[i]));
+    density_parity(
+        &ctx,
+        &rs,
+        &st,
+        "kodaka disturbed, renormalised delta-SPH in the soil",
+    );
 }
 
 /// The rate passes bound with the clock as their gate write nothing when its dt is 0 (the

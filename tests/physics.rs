@@ -546,6 +546,33 @@ fn the_transport_pass_runs_where_there_is_soil() {
     }
 }
 
+/// `water.delta_form = "renormalised_in_soil"` where the case has no soil is the hydrostatic
+/// form itself, without the gradient pass: all its water is free.
+#[test]
+fn the_renormalised_form_in_the_soil_needs_soil() {
+    for (name, soil) in [
+        ("hydrostatic", false),
+        ("dam_break", false),
+        ("kodaka2001", true),
+    ] {
+        let path = common::root().join(format!("cases/{name}.toml"));
+        let mut c = case::load(&path).unwrap();
+        c.water.as_mut().unwrap().delta_form = "renormalised_in_soil".into();
+        let s = sim::setup(&c);
+        let want = if soil {
+            seepsph::physics::DELTA_RENORMALISED_IN_SOIL
+        } else {
+            seepsph::physics::DELTA_HYDROSTATIC
+        };
+        assert_eq!(s.params.delta_form, want, "{name}");
+        assert_eq!(
+            seepsph::solver::has_pass(&s.params, "density_gradient"),
+            soil,
+            "{name}"
+        );
+    }
+}
+
 #[test]
 fn pair_forces_conserve_momentum_in_an_isolated_cluster() {
     let mut p = base_params(1.5);
@@ -988,6 +1015,9 @@ fn the_corrected_soil_gradient_is_exact_at_the_free_surface() {
     let c = seepsph::case::parse(&text, "test").unwrap();
     let s = sim::setup(&c);
     let (mut p, mut st) = (s.params, s.state);
+    // The soil's rates do not see the water's delta-SPH form; the hydrostatic one needs no
+    // gradient pass before the density pass called alone here.
+    p.delta_form = seepsph::physics::DELTA_HYDROSTATIC;
     let rate = -1e-3f32; // v_y = rate (y - y0): uniform vertical compression
     for i in 0..st.len() {
         if st.kind[i] == KIND_SOIL {

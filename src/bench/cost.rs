@@ -12,7 +12,7 @@
 //! particles on a hardware GPU sit between the two, near `cached` while neighbours stay
 //! close in memory.
 
-use crate::physics::Params;
+use crate::physics::{Params, DELTA_RENORMALISED_IN_SOIL};
 use crate::solver::flow;
 use crate::solver::grid::Census;
 use crate::solver::{leapfrog, passes, renormalised_delta, staggered};
@@ -117,13 +117,17 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                 let nbs: f64 = (0..4).map(|k| c.neighbours[0][k] * TRANSPORT_NB[k]).sum();
                 ([nw * 52.0 + (n - nw) * 20.0, rows + nw * nbs], 1, 0)
             }
-            // Water only (the others write their zero): pos, rho, kind; a water neighbour's
-            // rho; the gradient written.
+            // Water only (the others write their zero): pos, rho, kind (and its transport's n
+            // with "renormalised_in_soil"); a water neighbour's rho; the gradient written.
             "density_gradient" => {
                 let rows = nw * (c.rows * ROW_B + c.candidates * CANDIDATE_B);
                 (
                     [
-                        nw * 28.0 + (n - nw) * 12.0,
+                        nw * if p.delta_form == DELTA_RENORMALISED_IN_SOIL {
+                            44.0
+                        } else {
+                            28.0
+                        } + (n - nw) * 12.0,
                         rows + nw * c.neighbours[0][0] * 8.0,
                     ],
                     1,

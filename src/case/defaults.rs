@@ -37,7 +37,7 @@ pub(super) fn default_delta() -> f64 {
     0.1
 }
 pub(super) fn default_delta_form() -> String {
-    "hydrostatic".into()
+    "renormalised_in_soil".into()
 }
 pub(super) fn default_porosity() -> f64 {
     0.35

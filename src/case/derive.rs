@@ -5,10 +5,10 @@
 use super::{BulkModulus, CaseFile};
 use crate::physics::{
     drucker_prager_plane_strain, GridSpec, Params, COUPLING_MIXTURE, COUPLING_PAPER,
-    DELTA_HYDROSTATIC, DELTA_RENORMALISED, DRAG_EXPLICIT, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG,
-    INTEGRATOR_PREDICTOR_CORRECTOR, INTEGRATOR_STAGGERED, PERMEABILITY_CONSTANT,
-    PERMEABILITY_KOZENY_CARMAN, SOIL_GRADIENT_CORRECTED, SOIL_GRADIENT_PLAIN, SOIL_WALLS_FREE_SLIP,
-    SOIL_WALLS_NO_SLIP,
+    DELTA_HYDROSTATIC, DELTA_RENORMALISED, DELTA_RENORMALISED_IN_SOIL, DRAG_EXPLICIT,
+    DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, INTEGRATOR_STAGGERED,
+    PERMEABILITY_CONSTANT, PERMEABILITY_KOZENY_CARMAN, SOIL_GRADIENT_CORRECTED,
+    SOIL_GRADIENT_PLAIN, SOIL_WALLS_FREE_SLIP, SOIL_WALLS_NO_SLIP,
 };
 use bytemuck::Zeroable;
 
@@ -196,10 +196,10 @@ impl Params {
             p.alpha_w = w.alpha as f32;
             p.beta_w = w.beta as f32;
             p.delta_w = w.delta as f32;
-            p.delta_form = if w.delta_form == "renormalised" {
-                DELTA_RENORMALISED
-            } else {
-                DELTA_HYDROSTATIC
+            p.delta_form = match w.delta_form.as_str() {
+                "renormalised" => DELTA_RENORMALISED,
+                "renormalised_in_soil" => DELTA_RENORMALISED_IN_SOIL,
+                _ => DELTA_HYDROSTATIC,
             };
         }
         if let Some(s) = &case.soil {

@@ -6,6 +6,9 @@ pub use super::bulk::BulkModulus;
 use super::defaults::*;
 use serde::Deserialize;
 
+/// The values of `water.delta_form`.
+pub const DELTA_FORMS: [&str; 3] = ["hydrostatic", "renormalised", "renormalised_in_soil"];
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CaseFile {
@@ -110,9 +113,11 @@ pub struct Water {
     /// correction of Fourtakas et al. 2019); 0 turns it off. Not in the paper: see docs/model.md.
     #[serde(default = "default_delta")]
     pub delta: f64,
-    /// What the delta-SPH diffusion leaves alone: "hydrostatic" (the hydrostatic profile,
-    /// Fourtakas et al. 2019) or "renormalised" (any linear profile, from the renormalised
-    /// density gradient, Antuono et al. 2010; one more gather); see docs/model.md.
+    /// What the delta-SPH diffusion leaves alone (`DELTA_FORMS`): "hydrostatic" (the
+    /// hydrostatic profile, Fourtakas et al. 2019), "renormalised" (any linear profile, from the
+    /// renormalised density gradient, Antuono et al. 2010; one more gather) or
+    /// "renormalised_in_soil" (the latter for water that sees soil, the former for free
+    /// water); see docs/model.md.
     #[serde(default = "default_delta_form")]
     pub delta_form: String,
     /// Rectangles filled with water (may overlap soil: saturated soil); derived from

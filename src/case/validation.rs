@@ -216,11 +216,11 @@ pub fn validate(case: &CaseFile) -> Result<(), CaseError> {
         in_closed("water.beta", w.beta, 0.0, 10.0)?;
         // delta-SPH is used with delta ~ 0.1; 0 turns it off.
         in_closed("water.delta", w.delta, 0.0, 1.0)?;
-        if w.delta_form != "hydrostatic" && w.delta_form != "renormalised" {
+        if !DELTA_FORMS.contains(&w.delta_form.as_str()) {
             return Err(bad(
                 "water.delta_form",
                 format!("\"{}\"", w.delta_form),
-                "must be \"hydrostatic\" or \"renormalised\"",
+                "must be \"hydrostatic\", \"renormalised\" or \"renormalised_in_soil\"",
             ));
         }
         check_regions("water.regions", &w.regions, &case.tank, res.dx)?;

@@ -147,8 +147,8 @@ pub struct RunArgs {
 /// `seepsph validate`.
 #[derive(clap::Args, Clone)]
 pub struct ValidateArgs {
-    /// Case name or `all` (hydrostatic, dam_break, column_collapse, darcy,
-    /// quick_condition, sheet_pile; consolidation runs only by name).
+    /// Case name or `all` (hydrostatic, dam_break, column_collapse, darcy, consolidation,
+    /// quick_condition, sheet_pile).
     #[arg(default_value = "all", num_args = 1..)]
     pub names: Vec<String>,
     /// Solver backend.
@@ -183,7 +183,7 @@ pub struct ValidateArgs {
     pub soil_gradient: Option<String>,
     /// Run every case with water with this delta-SPH form (`water.delta_form`; default: as
     /// in the case files).
-    #[arg(long, value_parser = ["hydrostatic", "renormalised"])]
+    #[arg(long, value_parser = seepsph::case::schema::DELTA_FORMS)]
     pub delta_form: Option<String>,
 }
 

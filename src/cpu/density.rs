@@ -22,7 +22,7 @@ use super::{particle_terms, Rates};
 use crate::physics::kernel::{gradient_correctable, gradient_correction};
 use crate::physics::{
     is_boundary, is_mobile, is_soil_phase, is_soil_wall, soil_wall_velocity, Params,
-    DELTA_RENORMALISED, KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
+    DELTA_HYDROSTATIC, KIND_SOIL, KIND_WATER, SOIL_GRADIENT_CORRECTED,
 };
 use crate::solver::grid::Grid;
 use crate::state::State;
@@ -33,9 +33,10 @@ use rayon::prelude::*;
 /// 2 delta h c0 V_j psi F r^2 / (r^2 + 0.01 h^2), with grad_i W_ij = F (x_i - x_j), and psi
 /// the density difference less its linear part, so that a column at rest is not diffused
 /// away from rho0 g (H - y): `DELTA_HYDROSTATIC`, psi = rho_i - rho_j - rho0 g (y_i - y_j)
-/// / c0^2 (Fourtakas et al. 2019); `DELTA_RENORMALISED`, psi = rho_i - rho_j - G.(x_i - x_j)
-/// with G = `g_mean` the pair's mean renormalised gradient (Antuono et al. 2010;
-/// `cpu::density_gradient`). `vol_j` = m / rho_j.
+/// / c0^2 (Fourtakas et al. 2019); otherwise psi = rho_i - rho_j - G.(x_i - x_j) with G =
+/// `g_mean` the pair's mean gradient from `cpu::density_gradient` (renormalised, Antuono et
+/// al. 2010; with `DELTA_RENORMALISED_IN_SOIL` the hydrostatic one for free water). `vol_j` =
+/// m / rho_j.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn delta_diffusion(
@@ -48,7 +49,7 @@ pub fn delta_diffusion(
     f: f32,
     p: &Params,
 ) -> f32 {
-    let psi = if p.delta_form == DELTA_RENORMALISED {
+    let psi = if p.delta_form != DELTA_HYDROSTATIC {
         rho_i - rho_j - g_mean.dot(d)
     } else {
         let hydro = p.rho0_w * p.gravity * d.y / (p.c_w * p.c_w); // d.y = y_i - y_j
@@ -81,7 +82,7 @@ fn particle(
         st.vel_adv[i],
     );
     // The particle's own density gradient (`cpu::density_gradient`), read once.
-    let grad_rho_i = if water && p.delta_form == DELTA_RENORMALISED {
+    let grad_rho_i = if water && p.delta_form != DELTA_HYDROSTATIC {
         grad_rho[i]
     } else {
         Vec2::ZERO
@@ -120,7 +121,7 @@ fn particle(
             let du = if water { st.vel_adv[j] - ui } else { dv };
             drho -= mass * du.dot(g);
             if same && water && p.delta_w > 0.0 {
-                let g_mean = if p.delta_form == DELTA_RENORMALISED {
+                let g_mean = if p.delta_form != DELTA_HYDROSTATIC {
                     0.5 * (grad_rho_i + grad_rho[j])
                 } else {
                     Vec2::ZERO

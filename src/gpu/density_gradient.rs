@@ -1,15 +1,15 @@
 //! The water's renormalised density gradient (shaders/density_gradient.wgsl), the GPU twin
-//! of `cpu::density_gradient::density_gradient`. Bound only with
-//! `water.delta_form = "renormalised"` (`solver::renormalised_delta`); the density pass
-//! reads its output.
+//! of `cpu::density_gradient::density_gradient`. Bound only with `water.delta_form`
+//! `"renormalised"` or `"renormalised_in_soil"` (`solver::renormalised_delta`); the density
+//! pass reads its output.
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::grid::GpuGrid;
 use super::shader;
 use super::util::ParticlePass;
 
-/// Bindings: 0 params (uniform); 1 pos, 2 rho, 3 kind, 4 start, 5 cand (read); 6 grad_rho
-/// (write); 7 the gate (`util::ParticlePass`).
+/// Bindings: 0 params (uniform); 1 pos, 2 rho, 3 kind, 4 start, 5 cand, 6 transport (read);
+/// 7 grad_rho (write); 8 the gate (`util::ParticlePass`).
 pub struct DensityGradient {
     pub pass: ParticlePass,
 }
@@ -22,7 +22,7 @@ impl DensityGradient {
                 shader::DENSITY_GRADIENT,
                 "density_gradient",
                 wg,
-                5,
+                6,
                 1,
             ),
         }
@@ -45,6 +45,7 @@ impl DensityGradient {
                 &st.kind,
                 &grid.start,
                 &grid.cand,
+                &out.transport,
                 &out.grad_rho,
             ],
             gate,

@@ -159,7 +159,7 @@ pub struct Params {
     pub drag: u32,
     /// `SOIL_GRADIENT_PLAIN` or `SOIL_GRADIENT_CORRECTED` (`kernel::gradient_correction`).
     pub soil_gradient: u32,
-    /// `DELTA_HYDROSTATIC` or `DELTA_RENORMALISED` (`cpu::density::delta_diffusion`).
+    /// `DELTA_HYDROSTATIC`, `DELTA_RENORMALISED`, `DELTA_RENORMALISED_IN_SOIL` (`cpu::density`).
     pub delta_form: u32,
     /// 1: no porous particle (none appears later); the hosts skip pore_transport (`has_pass`).
     pub no_porous: u32,
@@ -198,12 +198,12 @@ pub const SOIL_WALLS_FREE_SLIP: u32 = 1;
 /// kernel gradient, or corrected by the particle's M⁻¹ (`kernel::gradient_correction`).
 pub const SOIL_GRADIENT_PLAIN: u32 = 0;
 pub const SOIL_GRADIENT_CORRECTED: u32 = 1;
-/// `Params::delta_form`: the delta-SPH diffusion of the water's density about the hydrostatic
-/// profile (Fourtakas et al. 2019), or about the linear profile of its renormalised gradient
-/// (Antuono et al. 2010; `cpu::density_gradient`), which leaves every smooth field's
-/// curvature, a consolidating pore pressure's included, undiffused to O(h^2).
+/// `Params::delta_form`: the water's delta-SPH about the hydrostatic profile (Fourtakas et
+/// al. 2019), about its renormalised gradient's (Antuono et al. 2010; `cpu::density_gradient`;
+/// a pore pressure's curvature undiffused to O(h^2)), or the latter only where it sees soil.
 pub const DELTA_HYDROSTATIC: u32 = 0;
 pub const DELTA_RENORMALISED: u32 = 1;
+pub const DELTA_RENORMALISED_IN_SOIL: u32 = 2;
 /// `Params::integrator`: two force evaluations per step (Monaghan 1989's predictor-corrector)
 /// or one (the kick-drift-kick leapfrog, and the staggered leapfrog that updates the density
 /// and stress on the half-step velocity), `solver::schedule`.

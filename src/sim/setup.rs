@@ -3,7 +3,7 @@
 
 use crate::case::Derived;
 use crate::case::{geometry, CaseFile};
-use crate::physics::{GridSpec, Params};
+use crate::physics::{GridSpec, Params, DELTA_HYDROSTATIC, DELTA_RENORMALISED_IN_SOIL};
 use crate::state::State;
 
 /// Particles and constants of a case.
@@ -33,6 +33,10 @@ pub fn setup(case: &CaseFile) -> Setup {
     }
     params.n_particles = state.len() as u32;
     params.no_porous = u32::from(!state.kind.iter().any(|&k| crate::physics::is_porous(k)));
+    // Without soil all water is free: the hydrostatic form exactly, without the gradient pass.
+    if params.no_porous == 1 && params.delta_form == DELTA_RENORMALISED_IN_SOIL {
+        params.delta_form = DELTA_HYDROSTATIC;
+    }
     crate::case::load::apply(case, &state, &mut params);
     Setup {
         params,

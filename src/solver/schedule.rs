@@ -29,7 +29,7 @@
 //! state and takes none of them.
 
 use crate::physics::{
-    Params, DELTA_RENORMALISED, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_STAGGERED,
+    Params, DELTA_HYDROSTATIC, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_STAGGERED,
 };
 use glam::Vec2;
 
@@ -82,7 +82,7 @@ pub fn has_pass(p: &Params, name: &str) -> bool {
 
 /// Whether the case's delta-SPH needs the density gradient (`cpu::density_gradient`).
 pub fn renormalised_delta(p: &Params) -> bool {
-    p.delta_w > 0.0 && p.delta_form == DELTA_RENORMALISED
+    p.delta_w > 0.0 && p.delta_form != DELTA_HYDROSTATIC
 }
 
 /// Force evaluations (momentum passes) per step.

@@ -103,11 +103,6 @@ pub const CASES: &[(&str, &str, &[&str], CaseFn)] = &[
     ),
 ];
 
-/// Cases that `all` leaves out: run by name only. The consolidation case fails its checks
-/// (docs/validation.md "Consolidation": the walls hold the soil beside them and the soft
-/// column creeps under its own weight); it joins `all` when it passes.
-pub const NOT_IN_ALL: &[&str] = &["consolidation"];
-
 pub fn case_names() -> Vec<&'static str> {
     CASES.iter().map(|c| c.0).collect()
 }
@@ -117,7 +112,7 @@ pub fn run_cases(names: &[String], opts: &Options) -> Result<Report, String> {
     let mut selected = Vec::new();
     for n in names {
         if n == "all" {
-            selected.extend(CASES.iter().filter(|c| !NOT_IN_ALL.contains(&c.0)));
+            selected.extend(CASES.iter());
         } else if let Some(c) = CASES.iter().find(|c| c.0 == n) {
             selected.push(c);
         } else {
