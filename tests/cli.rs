@@ -519,6 +519,13 @@ fn check_prints_derived_constants() {
                 "check {case}: no {needle:?} in:\n{out}"
             );
         }
+        // The default delta-SPH form, and what it is without soil.
+        let form = if case.contains("kodaka") {
+            "delta-SPH 0.1 (renormalised_in_soil)"
+        } else {
+            "delta-SPH 0.1 (hydrostatic: no soil)"
+        };
+        assert!(out.contains(form), "check {case}: no {form:?} in:\n{out}");
         check_counts(&out);
     }
     let o = seepsph(&["check", "cases/kodaka2001.toml"]);

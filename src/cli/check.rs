@@ -74,10 +74,16 @@ fn print_check(c: &CaseFile, path: &Path) {
         "resolution      dx = {} m, h = {:.5} m (h/dx = {}), support 2h = {:.5} m, {} wall layers",
         c.resolution.dx, d.h, c.resolution.h_over_dx, d.support, c.resolution.boundary_layers
     );
-    if c.water.is_some() {
+    if let Some(w) = &c.water {
+        // renormalised_in_soil is the hydrostatic form where no water sees soil (sim::setup).
+        let form = if w.delta_form == "renormalised_in_soil" && c.soil.is_none() {
+            "hydrostatic: no soil".to_string()
+        } else {
+            w.delta_form.clone()
+        };
         println!(
-            "water           c0 = {:.3} m/s, Tait B = {:.4e} Pa",
-            d.c_water, d.tait_b
+            "water           c0 = {:.3} m/s, Tait B = {:.4e} Pa, delta-SPH {} ({form})",
+            d.c_water, d.tait_b, w.delta
         );
     }
     if let Some(s) = &c.soil {
