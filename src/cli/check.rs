@@ -76,7 +76,8 @@ fn print_check(c: &CaseFile, path: &Path) {
     );
     if let Some(w) = &c.water {
         // renormalised_in_soil is the hydrostatic form where no water sees soil (sim::setup).
-        let form = if w.delta_form == "renormalised_in_soil" && c.soil.is_none() {
+        let hydrostatic = setup.params.delta_form == seepsph::physics::DELTA_HYDROSTATIC;
+        let form = if w.delta_form == "renormalised_in_soil" && hydrostatic {
             "hydrostatic: no soil".to_string()
         } else {
             w.delta_form.clone()
