@@ -71,6 +71,8 @@ pub struct Onset {
     pub t: f64,
     /// The largest smoothed gradient up to that sample: the gradient the layer sustains.
     pub i_peak: f64,
+    /// The uplift at the sample of `i_peak` (NaN: none).
+    pub u_peak: f64,
     /// The smoothed gradient at that sample.
     pub i_cross: f64,
     /// The uplift at the first sample whose smoothed gradient reaches `i08`.
@@ -93,15 +95,21 @@ pub fn onset(samples: &[(f64, f64, f64)], window: f64, onset: f64, i08: f64) -> 
         v.iter().sum::<f64>() / v.len().max(1) as f64
     };
     let k_on = samples.iter().position(|s| s.2 > onset);
-    let (t, i_peak, i_cross) = match k_on {
+    let (t, i_peak, u_peak, i_cross) = match k_on {
         Some(k) => {
             let peak = (0..=k)
-                .map(smooth)
-                .filter(|v| v.is_finite())
-                .fold(f64::NAN, f64::max);
-            (samples[k].0, peak, smooth(k))
+                .map(|j| (smooth(j), samples[j].2))
+                .filter(|v| v.0.is_finite())
+                .fold((f64::NAN, f64::NAN), |a, b| {
+                    if b.0 > a.0 || a.0.is_nan() {
+                        b
+                    } else {
+                        a
+                    }
+                });
+            (samples[k].0, peak.0, peak.1, smooth(k))
         }
-        None => (f64::NAN, f64::NAN, f64::NAN),
+        None => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
     };
     let u08 = (0..samples.len())
         .find(|&k| smooth(k) >= i08)
@@ -110,6 +118,7 @@ pub fn onset(samples: &[(f64, f64, f64)], window: f64, onset: f64, i08: f64) -> 
     Onset {
         t,
         i_peak,
+        u_peak,
         i_cross,
         u08,
     }
@@ -206,6 +215,14 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutcome, String> {
         Style::Line,
         3,
     );
+    if on.i_peak.is_finite() {
+        plot.add(
+            "largest i before the lift (measured)",
+            vec![(on.i_peak, on.u_peak / dx)],
+            Style::Points,
+            2,
+        );
+    }
     Ok(CaseOutcome {
         checks,
         plot,
@@ -276,6 +293,8 @@ mod tests {
         let on = onset(&s, 0.1, 0.0025, 0.8 * 0.9);
         assert!((on.t - 1.1).abs() < 0.011, "{}", on.t);
         assert!((on.i_peak - 0.83).abs() < 0.02, "{}", on.i_peak);
+        // The peak comes before the layer has moved.
+        assert!(on.u_peak < 0.001, "{}", on.u_peak);
         assert!(on.i_cross < 0.8, "{}", on.i_cross);
     }
 
@@ -283,7 +302,7 @@ mod tests {
     fn no_lift_is_not_measured() {
         let s: Vec<(f64, f64, f64)> = (0..100).map(|k| (0.01 * k as f64, 1.0, 0.0)).collect();
         let on = onset(&s, 0.1, 0.0025, 0.8 * 0.9);
-        assert!(on.t.is_nan() && on.i_peak.is_nan() && on.i_cross.is_nan());
+        assert!(on.t.is_nan() && on.i_peak.is_nan() && on.i_cross.is_nan() && on.u_peak.is_nan());
         assert_eq!(on.u08, 0.0);
     }
 }
