@@ -1304,7 +1304,9 @@ fn unusable_time_steps_name_the_field_that_sets_them() {
         "1e12",
         "more than 1e12",
     );
-    assert!(msg.contains("set by soil.young_modulus"), "{msg}");
+    // At the default cfl 0.4 the base case's step is its drag limit (at 0.2 it was the CFL
+    // step of the soil's P-wave speed).
+    assert!(msg.contains("set by soil.permeability"), "{msg}");
     // The base case and a stiff but physical soil (E = 1 GPa, unscaled) are fine.
     assert_valid(&set("soil.young_modulus", "1e9"));
 }

@@ -541,31 +541,40 @@ fn check_prints_derived_constants() {
     );
 }
 
-/// The leapfrog (the default) above its largest stable cfl: `check` and `run` warn and name
-/// the way out; the predictor-corrector at the same cfl does not.
+/// The leapfrog above its largest stable cfl: `check` and `run` warn and name the way out;
+/// the staggered leapfrog (the default) and the predictor-corrector at the same cfl do not.
 #[test]
 fn a_leapfrog_cfl_above_its_stable_range_is_warned_of() {
-    let o = seepsph(&["check", "cases/hydrostatic.toml", "--set", "run.cfl=0.7"]);
-    assert_code(&o, 0, "check at cfl 0.7");
-    let out = text(&o.stdout);
-    assert!(
-        out.contains("warning         run.cfl = 0.7 is above 0.5")
-            && out.contains("run.integrator = \"predictor_corrector\""),
-        "{out}"
-    );
+    let leapfrog = "run.integrator=leapfrog";
     let o = seepsph(&[
         "check",
         "cases/hydrostatic.toml",
         "--set",
         "run.cfl=0.7",
         "--set",
-        "run.integrator=predictor_corrector",
+        leapfrog,
     ]);
-    assert!(!text(&o.stdout).contains("warning"), "{}", text(&o.stdout));
+    assert_code(&o, 0, "check at cfl 0.7");
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("warning         run.cfl = 0.7 is above 0.5")
+            && out.contains("run.integrator = \"staggered\""),
+        "{out}"
+    );
+    for quiet in [None, Some("run.integrator=predictor_corrector")] {
+        let mut args = vec!["check", "cases/hydrostatic.toml", "--set", "run.cfl=0.7"];
+        if let Some(q) = quiet {
+            args.extend(["--set", q]);
+        }
+        let o = seepsph(&args);
+        assert!(!text(&o.stdout).contains("warning"), "{}", text(&o.stdout));
+    }
     let dir = tempfile::tempdir().unwrap();
     let o = seepsph(&[
         "run",
         "cases/hydrostatic.toml",
+        "--set",
+        leapfrog,
         "--set",
         "run.cfl=0.7",
         "--steps",

@@ -190,7 +190,7 @@ fn sediment_resting_in_a_bed_is_deposited_below_its_top_layer() {
 
 /// A pulse of upward flow: the water given 2 cm/s through the bed (a gradient n v / k = 14,
 /// far above i_c) is braked by the drag within a few steps, so the gradient passes i_c for a
-/// while and then decays. The free top of the bed must wash out first (the layers below are
+/// while and then decays (by 0.1 s). The free top of the bed must wash out first (the layers below are
 /// still pressed by the soil above; the seepage force relieves them later), and
 /// all of it be deposited again once the gradient has fallen below critical.
 #[test]
@@ -208,7 +208,13 @@ fn a_pulse_of_upward_seepage_washes_the_top_out_and_it_settles_back() {
     let mut cpu = CpuSolver::new(p, st);
     let (mut most, mut first_deepest, mut rose) = (0usize, f32::NAN, 0.0f32);
     let mut first_pressed = 0usize;
-    for k in 1..=300u64 {
+    // Step by step to 0.1 s, a time (not a step count) so that the check does not depend on
+    // the step size: the gradient passes back and forth through i_c while the pulse decays
+    // (at 0.036 s it is 0.54 with 20 grains still sediment, at cfl 0.2 and 0.4 alike; by
+    // 0.1 s 0.02-0.07 and none).
+    let mut k = 0u64;
+    while cpu.time() < 0.1 {
+        k += 1;
         cpu.advance(f64::INFINITY, k).unwrap();
         let st = &cpu.state;
         let sed: Vec<usize> = (0..st.len())
@@ -236,7 +242,9 @@ fn a_pulse_of_upward_seepage_washes_the_top_out_and_it_settles_back() {
     let left = cpu.state.count(KIND_SEDIMENT);
     eprintln!(
         "upward pulse: at most {most} sediment particles, the first from y0 >= {first_deepest:.3} m, \
-         risen up to {rose:.2e} m; after 300 steps largest gradient {i_max:.3}, {left} left"
+         risen up to {rose:.2e} m; after {k} steps (t = {:.3} s) largest gradient {i_max:.3}, \
+         {left} left",
+        cpu.time()
     );
     let per_layer = (0.2 / dx).round() as usize;
     assert!(

@@ -210,8 +210,8 @@ fn gpu_resume_is_bit_identical() {
     resume_is_exact("gpu", 100, &["--vtk"]);
 }
 
-/// The two tests above run the default leapfrog, which carries its rates from one step to
-/// the next in the checkpoint; the predictor-corrector carries none.
+/// The two tests above run the default staggered leapfrog, which carries its rates from one
+/// step to the next in the checkpoint; the predictor-corrector carries none.
 #[test]
 fn predictor_corrector_resume_is_bit_identical_on_both_backends() {
     let pc = ["--set", "run.integrator=predictor_corrector"];
@@ -219,56 +219,72 @@ fn predictor_corrector_resume_is_bit_identical_on_both_backends() {
     resume_is_exact("gpu", 100, &pc);
 }
 
-/// The staggered leapfrog carries the same rates as the leapfrog.
+/// The leapfrog carries the same rates as the staggered leapfrog.
 #[test]
-fn staggered_resume_is_bit_identical_on_both_backends() {
-    let staggered = ["--set", "run.integrator=staggered"];
-    resume_is_exact("cpu", 170, &staggered);
-    resume_is_exact("gpu", 100, &staggered);
+fn leapfrog_resume_is_bit_identical_on_both_backends() {
+    let leapfrog = ["--set", "run.integrator=leapfrog"];
+    resume_is_exact("cpu", 170, &leapfrog);
+    resume_is_exact("gpu", 100, &leapfrog);
 }
 
 /// A checkpoint from before the leapfrog became the default (its run options name no
-/// integrator, its case text has no `run.integrator`) ran the predictor-corrector: it
-/// resumes with it, bit-identical to an uninterrupted predictor-corrector run, and its
-/// summary names it.
+/// integrator and no cfl, its case text has neither) ran the predictor-corrector at cfl 0.2:
+/// it resumes with them, bit-identical to an uninterrupted run with them, and its summary
+/// names the scheme. One from 2026-12-23 to 12-25 records the leapfrog but no cfl: it
+/// resumes with the leapfrog at 0.2 (the default then; 0.4 since).
 #[test]
-fn an_older_checkpoint_resumes_with_the_scheme_it_ran() {
-    let tmp = tempfile::tempdir().unwrap();
-    let (a, b) = (tmp.path().join("old"), tmp.path().join("whole"));
-    let pc = [
-        "--checkpoint-every",
-        "0",
-        "--set",
-        "run.integrator=predictor_corrector",
-    ];
-    run_steps(&a, "cpu", 120, &pc);
-    // Make it an older checkpoint: the case text as in the file, no sets, no integrator.
-    let (path, mut ck, _) = checkpoint::newest_valid(&a).unwrap();
-    let mut spec: Value = serde_json::from_str(&ck.spec).unwrap();
-    let file_text = std::fs::read_to_string(root().join(CASE)).unwrap();
-    assert!(
-        !file_text.contains("integrator"),
-        "the case file names no integrator"
-    );
-    spec["case_text"] = Value::String(file_text);
-    spec["set"] = Value::Array(vec![]);
-    spec.as_object_mut().unwrap().remove("integrator");
-    ck.spec = spec.to_string();
-    std::fs::write(&path, ck.to_bytes()).unwrap();
-    let out = resume(&a, &["--steps", "240"]);
-    assert_code(&out, 0, "resume of the older checkpoint");
-    run_steps(&b, "cpu", 240, &pc);
-    let (ca, cb) = (newest(&a), newest(&b));
-    assert!(
-        ca.solver == cb.solver,
-        "the older checkpoint did not resume with the predictor-corrector"
-    );
-    assert_eq!(summary(&a)["integrator"], "predictor_corrector");
-    let spec: Value = serde_json::from_str(&ca.spec).unwrap();
-    assert_eq!(
-        spec["integrator"], "predictor_corrector",
-        "recorded from now on"
-    );
+fn an_older_checkpoint_resumes_with_the_scheme_and_cfl_it_ran() {
+    for (recorded, scheme) in [
+        (None, "predictor_corrector"),
+        (Some("leapfrog"), "leapfrog"),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let (a, b) = (tmp.path().join("old"), tmp.path().join("whole"));
+        let then = [
+            "--checkpoint-every".to_string(),
+            "0".into(),
+            "--set".into(),
+            format!("run.integrator={scheme}"),
+            "--set".into(),
+            "run.cfl=0.2".into(),
+        ];
+        let then: Vec<&str> = then.iter().map(String::as_str).collect();
+        run_steps(&a, "cpu", 120, &then);
+        // Make it an older checkpoint: the case text as in the file, no sets, no cfl.
+        let (path, mut ck, _) = checkpoint::newest_valid(&a).unwrap();
+        let mut spec: Value = serde_json::from_str(&ck.spec).unwrap();
+        let file_text = std::fs::read_to_string(root().join(CASE)).unwrap();
+        assert!(
+            !file_text.contains("integrator") && !file_text.contains("cfl"),
+            "the case file names no integrator and no cfl"
+        );
+        spec["case_text"] = Value::String(file_text);
+        spec["set"] = Value::Array(vec![]);
+        let o = spec.as_object_mut().unwrap();
+        o.remove("cfl");
+        match recorded {
+            Some(r) => {
+                o.insert("integrator".into(), Value::String(r.into()));
+            }
+            None => {
+                o.remove("integrator");
+            }
+        }
+        ck.spec = spec.to_string();
+        std::fs::write(&path, ck.to_bytes()).unwrap();
+        let out = resume(&a, &["--steps", "240"]);
+        assert_code(&out, 0, "resume of the older checkpoint");
+        run_steps(&b, "cpu", 240, &then);
+        let (ca, cb) = (newest(&a), newest(&b));
+        assert!(
+            ca.solver == cb.solver,
+            "the older checkpoint did not resume with the {scheme} at cfl 0.2"
+        );
+        assert_eq!(summary(&a)["integrator"], scheme);
+        let spec: Value = serde_json::from_str(&ca.spec).unwrap();
+        assert_eq!(spec["integrator"], scheme, "recorded from now on");
+        assert_eq!(spec["cfl"], 0.2, "recorded from now on");
+    }
 }
 
 /// The checksum catches cut and flipped bytes, everywhere in the file.
@@ -646,7 +662,11 @@ fn blow_ups_stop_with_the_last_good_state_saved() {
         ("dt", "the time step collapsed"),
     ] {
         let tmp = tempfile::tempdir().unwrap();
-        let (c, s, inner) = hydro_solver();
+        // The step and time below are those of cfl 0.2 (the default until 2026-12-25).
+        let mut c = seepsph::case::load_validated(&root().join(CASE)).unwrap();
+        c.run.cfl = 0.2;
+        let s = sim::setup(&c);
+        let inner = CpuSolver::new(s.params, s.state.clone());
         let mut solver = Saboteur {
             inner,
             at_step: 200,

@@ -19,6 +19,11 @@ fn hydrostatic_20000_steps_keeps_mass_rest_and_level() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut c = seepsph::case::load_validated(&root.join("cases/hydrostatic.toml")).unwrap();
     c.diagnostics.level_probes = Some([0.1, 0.3]);
+    // 20,000 steps of cfl 0.2 (the default until 2026-12-25) reach the 2.5 s these bounds
+    // were measured over. Past 2.5 s the fastest particle grows at either step size: 5.6,
+    // 9.4, 11.0 mm/s in 2-3, 3-4, 4-5 s under the leapfrog at cfl 0.2, 5.6, 7.7, 11.4 under
+    // the staggered leapfrog at 0.4 (2026-12-25); not investigated further.
+    c.run.cfl = 0.2;
     let s = sim::setup(&c);
     let mut solver = CpuSolver::new(s.params, s.state.clone());
     let tmp = tempfile::tempdir().unwrap();

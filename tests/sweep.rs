@@ -205,7 +205,7 @@ fn collect_writes_the_table_and_the_design_chart() {
     assert!(
         lines[1..]
             .iter()
-            .all(|l| l.split(',').nth(col("integrator")) == Some("leapfrog")),
+            .all(|l| l.split(',').nth(col("integrator")) == Some("staggered")),
         "{csv}"
     );
     assert!(!text(&o.stderr).contains("warning"), "{}", text(&o.stderr));
@@ -215,11 +215,11 @@ fn collect_writes_the_table_and_the_design_chart() {
         .join(lines[1].split(',').next().unwrap())
         .join("summary.json");
     let s = std::fs::read_to_string(&first).unwrap();
-    std::fs::write(&first, s.replace("\"leapfrog\"", "\"predictor_corrector\"")).unwrap();
+    std::fs::write(&first, s.replace("\"staggered\"", "\"leapfrog\"")).unwrap();
     let o2 = seepsph(&["collect", ds]);
     assert_code(&o2, 0, "collect of mixed integrators");
     assert!(
-        text(&o2.stderr).contains("different integrators (predictor_corrector, leapfrog)"),
+        text(&o2.stderr).contains("different integrators (leapfrog, staggered)"),
         "{}",
         text(&o2.stderr)
     );

@@ -73,14 +73,17 @@ pub(super) fn default_soil_walls() -> String {
 pub(super) fn default_output_interval() -> f64 {
     0.01
 }
+/// The staggered leapfrog since 2026-12-25 (docs/model.md "The default scheme").
 pub(super) fn default_integrator() -> String {
-    "leapfrog".into()
+    "staggered".into()
 }
 pub(super) fn default_drag() -> String {
     "explicit".into()
 }
+/// 0.4 since 2026-12-25 (0.2 before): the flagship's onset head is the same as at 0.2, and
+/// every integrator holds a column at rest there (the leapfrog to 0.5).
 pub(super) fn default_cfl() -> f64 {
-    0.2
+    0.4
 }
 pub(super) fn default_max_particles() -> u64 {
     4_000_000

@@ -16,8 +16,8 @@ impl CaseFile {
         if self.run.integrator == "leapfrog" && self.run.cfl > LEAPFROG_STABLE_CFL {
             w.push(format!(
                 "run.cfl = {} is above {LEAPFROG_STABLE_CFL}, the largest at which the leapfrog \
-                 (run.integrator, the default since 2026-12-23) kept a column at rest stable; \
-                 lower it or set run.integrator = \"predictor_corrector\"",
+                 (run.integrator) kept a column at rest stable; lower it or set \
+                 run.integrator = \"staggered\" (the default)",
                 self.run.cfl
             ));
         }

@@ -304,9 +304,9 @@ pub struct Run {
     /// Courant number of the CFL time-step limit.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// "leapfrog" (one force evaluation per step, the default since 2026-12-23),
-    /// "staggered" (one, the density and stress updated on the half-step velocity:
-    /// `solver::schedule`) or "predictor_corrector" (two; the default before).
+    /// "staggered" (one force evaluation per step, the density and stress updated on the
+    /// half-step velocity: `solver::schedule`; the default since 2026-12-25), "leapfrog"
+    /// (one; the default 2026-12-23 to 12-25) or "predictor_corrector" (two; before).
     #[serde(default = "default_integrator")]
     pub integrator: String,
     /// "explicit" (the drag in the momentum pass; its rate limits dt) or "implicit" (each

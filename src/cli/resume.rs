@@ -38,41 +38,57 @@ pub struct RunSpec {
     pub set: Vec<String>,
     /// `run.integrator` as the run resolved it; absent in checkpoints from before the
     /// leapfrog became the default (2026-12-23), whose runs without the key in their case
-    /// text ran the predictor-corrector (`pin_integrator`).
+    /// text ran the predictor-corrector (`pin_defaults`).
     #[serde(default)]
     pub integrator: Option<String>,
+    /// `run.cfl` as the run resolved it; absent in checkpoints from before the default
+    /// changed to 0.4 (2026-12-25), whose runs without the key in their case text ran at 0.2.
+    #[serde(default)]
+    pub cfl: Option<f64>,
 }
 
 /// The default integrator before 2026-12-23, which an older checkpoint's run took where its
-/// case text has no `run.integrator`.
+/// case text has no `run.integrator` and the checkpoint records none.
 const OLD_DEFAULT_INTEGRATOR: &str = "predictor_corrector";
+/// The default Courant number before 2026-12-25, likewise.
+const OLD_DEFAULT_CFL: f64 = 0.2;
 
-/// A checkpoint from before the integrator was recorded resumes with the scheme it ran: the
-/// old default written into its case text where the text has no `run.integrator`.
-fn pin_integrator(spec: &mut RunSpec, path: &Path) -> Result<(), String> {
-    if spec.integrator.is_some() {
-        return Ok(());
-    }
+/// A resumed run keeps the scheme and the Courant number it ran with, whatever today's
+/// defaults: where its case text has no `run.integrator` or `run.cfl`, the value the
+/// checkpoint records (else the default of its time) is written into the text.
+fn pin_defaults(spec: &mut RunSpec, path: &Path) -> Result<(), String> {
     let origin = path.display().to_string();
     let table: toml::Table = spec
         .case_text
         .parse()
         .map_err(|e| format!("{origin}: stored case text: {e}"))?;
-    let given = table
-        .get("run")
-        .and_then(|r| r.get("integrator"))
-        .and_then(|v| v.as_str())
-        .map(str::to_string);
-    let integrator = match given {
+    let given = |key: &str| table.get("run").and_then(|r| r.get(key)).cloned();
+    let mut sets = Vec::new();
+    let integrator = match given("integrator").and_then(|v| v.as_str().map(str::to_string)) {
         Some(i) => i,
         None => {
-            let set = format!("run.integrator=\"{OLD_DEFAULT_INTEGRATOR}\"");
-            spec.case_text = seepsph::case::apply_sets(&spec.case_text, &origin, &[set])
-                .map_err(|e| e.to_string())?;
-            OLD_DEFAULT_INTEGRATOR.to_string()
+            let i = spec
+                .integrator
+                .clone()
+                .unwrap_or_else(|| OLD_DEFAULT_INTEGRATOR.to_string());
+            sets.push(format!("run.integrator=\"{i}\""));
+            i
         }
     };
+    let cfl = match given("cfl").and_then(|v| v.as_float().or(v.as_integer().map(|k| k as f64))) {
+        Some(c) => c,
+        None => {
+            let c = spec.cfl.unwrap_or(OLD_DEFAULT_CFL);
+            sets.push(format!("run.cfl={c:?}"));
+            c
+        }
+    };
+    if !sets.is_empty() {
+        spec.case_text = seepsph::case::apply_sets(&spec.case_text, &origin, &sets)
+            .map_err(|e| e.to_string())?;
+    }
     spec.integrator = Some(integrator);
+    spec.cfl = Some(cfl);
     Ok(())
 }
 
@@ -123,7 +139,7 @@ pub fn resume_opts(dir: &Path, cli: RunArgs) -> Result<(RunArgs, Checkpoint), St
     let mut spec: RunSpec = serde_json::from_str(&ck.spec)
         .map_err(|e| format!("{}: unreadable run options: {e}", path.display()))?;
     super::folder::check_one_run(dir, &path, &spec, &ck)?;
-    pin_integrator(&mut spec, &path)?;
+    pin_defaults(&mut spec, &path)?;
     eprintln!(
         "notice: resuming {} from {} (step {}, t = {:.6} s)",
         spec.case_file.display(),

@@ -149,6 +149,7 @@ fn run_cmd(o: RunArgs, ck: Option<Checkpoint>) -> ExitCode {
         run_id: resumed_spec.as_ref().and_then(|s| s.run_id.clone()),
         set: o.over.set.clone(),
         integrator: Some(c.run.integrator.clone()),
+        cfl: Some(c.run.cfl),
     };
     // A new run takes its folder (refusing another run's files unless --force) and gets its
     // identity; a resumed one keeps the identity its checkpoint has.

@@ -110,7 +110,7 @@ pub fn collect(dir: &Path) -> Result<Collected, String> {
     if schemes.len() > 1 && !m.vary.iter().any(|v| v.key == "run.integrator") {
         warnings.push(format!(
             "the runs took different integrators ({}) though run.integrator is not varied \
-             (a sweep begun before the default changed, 2026-12-23): the onsets are not one \
+             (a sweep begun before a default changed, 2026-12-23 or 12-25): the onsets are not one \
              study; rerun it with --set run.integrator=... (see the integrator column)",
             schemes.join(", ")
         ));
