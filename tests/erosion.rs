@@ -211,7 +211,7 @@ fn a_pulse_of_upward_seepage_washes_the_top_out_and_it_settles_back() {
     // Step by step to 0.1 s, a time (not a step count) so that the check does not depend on
     // the step size: the gradient passes back and forth through i_c while the pulse decays
     // (at 0.036 s it is 0.54 with 20 grains still sediment, at cfl 0.2 and 0.4 alike; by
-    // 0.1 s 0.02-0.07 and none).
+    // 0.1 s below 0.07, 0.022 at cfl 0.2, and none).
     let mut k = 0u64;
     while cpu.time() < 0.1 {
         k += 1;
