@@ -522,7 +522,15 @@ fn second_signal_exits_at_once() {
 // Blow-up checks.
 
 fn hydro_solver() -> (seepsph::case::CaseFile, sim::Setup, CpuSolver) {
-    let c = seepsph::case::load_validated(&root().join(CASE)).unwrap();
+    hydro_solver_with(|_| {})
+}
+
+/// `hydro_solver` with the case changed first.
+fn hydro_solver_with(
+    tweak: impl FnOnce(&mut seepsph::case::CaseFile),
+) -> (seepsph::case::CaseFile, sim::Setup, CpuSolver) {
+    let mut c = seepsph::case::load_validated(&root().join(CASE)).unwrap();
+    tweak(&mut c);
     let s = sim::setup(&c);
     let solver = CpuSolver::new(s.params, s.state.clone());
     (c, s, solver)
@@ -663,10 +671,7 @@ fn blow_ups_stop_with_the_last_good_state_saved() {
     ] {
         let tmp = tempfile::tempdir().unwrap();
         // The step and time below are those of cfl 0.2 (the default until 2026-12-25).
-        let mut c = seepsph::case::load_validated(&root().join(CASE)).unwrap();
-        c.run.cfl = 0.2;
-        let s = sim::setup(&c);
-        let inner = CpuSolver::new(s.params, s.state.clone());
+        let (c, s, inner) = hydro_solver_with(|c| c.run.cfl = 0.2);
         let mut solver = Saboteur {
             inner,
             at_step: 200,

@@ -62,33 +62,35 @@ fn pin_defaults(spec: &mut RunSpec, path: &Path) -> Result<(), String> {
         .case_text
         .parse()
         .map_err(|e| format!("{origin}: stored case text: {e}"))?;
-    let given = |key: &str| table.get("run").and_then(|r| r.get(key)).cloned();
+    // Each key as the text gives it, else as the checkpoint records it, else as it was.
     let mut sets = Vec::new();
-    let integrator = match given("integrator").and_then(|v| v.as_str().map(str::to_string)) {
-        Some(i) => i,
+    let mut pin = |key: &str, recorded: Option<toml::Value>, old: toml::Value| match table
+        .get("run")
+        .and_then(|r| r.get(key))
+    {
+        Some(v) => v.clone(),
         None => {
-            let i = spec
-                .integrator
-                .clone()
-                .unwrap_or_else(|| OLD_DEFAULT_INTEGRATOR.to_string());
-            sets.push(format!("run.integrator=\"{i}\""));
-            i
+            let v = recorded.unwrap_or(old);
+            sets.push(format!("run.{key}={v}"));
+            v
         }
     };
-    let cfl = match given("cfl").and_then(|v| v.as_float().or(v.as_integer().map(|k| k as f64))) {
-        Some(c) => c,
-        None => {
-            let c = spec.cfl.unwrap_or(OLD_DEFAULT_CFL);
-            sets.push(format!("run.cfl={c:?}"));
-            c
-        }
-    };
+    let integrator = pin(
+        "integrator",
+        spec.integrator.clone().map(toml::Value::String),
+        toml::Value::String(OLD_DEFAULT_INTEGRATOR.into()),
+    );
+    let cfl = pin(
+        "cfl",
+        spec.cfl.map(toml::Value::Float),
+        toml::Value::Float(OLD_DEFAULT_CFL),
+    );
     if !sets.is_empty() {
         spec.case_text = seepsph::case::apply_sets(&spec.case_text, &origin, &sets)
             .map_err(|e| e.to_string())?;
     }
-    spec.integrator = Some(integrator);
-    spec.cfl = Some(cfl);
+    spec.integrator = integrator.as_str().map(str::to_string);
+    spec.cfl = cfl.as_float();
     Ok(())
 }
 
