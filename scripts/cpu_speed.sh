@@ -2,7 +2,8 @@
 # The CPU path's speed against its targets (issue #21 items 1 and 5, docs/performance.md
 # "CPU passes"):
 #   1. the dam break at about 21,000 particles (dx = 1.54 mm) and the flagship at about
-#      64,000 (dx = 3 mm), each integrator, `bench --passes` (particle-steps/s and each pass's
+#      64,000 (dx = 3 mm), each integrator of SCHEMES (default: the staggered leapfrog, the
+#      default since 2026-12-25, and the leapfrog), `bench --passes` (particle-steps/s and each pass's
 #      ms), REPEAT times, the best rate and the fastest call of each pass kept (the cores'
 #      speed drifts by tens of per cent over minutes here);
 #   2. the cost growth: the flagship at dx = 1 cm, 5 mm, 2.5 mm and 1 mm (6,132 to 545,182
@@ -15,6 +16,7 @@
 #   BASE=/tmp/old-seepsph REPEAT=3 SKIP_GROWTH=1 scripts/cpu_speed.sh
 #
 # Environment: SEEPSPH (default target/release/seepsph), BASE, REPEAT (2), STEPS (200, part 1),
+# SCHEMES ("staggered leapfrog"),
 # GROWTH_STEPS (20), OUT; SKIP_GROWTH=1 leaves part 2 out.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -34,7 +36,7 @@ echo "| binary | case | integrator | particles | best particle-steps/s | grid ms
 echo "|---|---|---|---|---|---|---|---|"
 for r in "${runs[@]}"; do
   IFS='|' read -r name case dx <<<"$r"
-  for scheme in leapfrog predictor_corrector; do
+  for scheme in ${SCHEMES:-staggered leapfrog}; do
     for k in $(seq "$repeat"); do
       for b in "${bins[@]}"; do
         label=${b%%|*}

@@ -24,8 +24,9 @@
 
 use super::Rates;
 use crate::physics::{erosion_step, is_mobile, is_soil_phase, Params, KIND_SEDIMENT, KIND_SOIL};
+use crate::solver::eos::eos_particle;
 use crate::solver::transport::transport_velocity;
-use crate::solver::{compensated_add, eos_all, Stage};
+use crate::solver::{compensated_add, Stage};
 use crate::state::State;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -43,6 +44,10 @@ fn drift(x: Vec2, v_half: Vec2, t: [f32; 4], dt: f32, lo: [f32; 4]) -> (Vec2, [f
 /// Advance `out` from `n` (the state at the start of the step) with rates `r`.
 pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &mut State) {
     let half = 0.5 * dt;
+    // The erosion law at the end of the step, on the final density and the gradient of the
+    // corrector's rates.
+    let erode = matches!(stage, Stage::Corrector | Stage::Kick | Stage::StaggeredKick);
+    // One loop per particle: its stage, its erosion, its EOS (one parallel region, not three).
     out.pos
         .par_iter_mut()
         .zip(out.vel.par_iter_mut())
@@ -51,126 +56,120 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
         .zip(out.rho_kin.par_iter_mut())
         .zip(out.stress.par_iter_mut())
         .zip(out.residual.par_iter_mut())
+        .zip(out.kind.par_iter_mut())
+        .zip(out.pressure.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((((((x, v), u), rho), rho_k), s), lo))| {
-            let k = n.kind[i];
-            if !is_mobile(k) {
-                return;
-            }
-            let a = r.acc[i];
-            let ds = r.dstress[i];
-            let sn = n.stress[i];
-            let ln = n.residual[i];
-            // Water moves with its transport velocity (solver::transport), from this
-            // stage's n and v_s; other kinds with their velocity.
-            let t = r.transport[i];
-            match stage {
-                Stage::Predictor => {
-                    *v = n.vel[i] + a * half;
-                    let dx = n.vel_adv[i] * half;
-                    *x = Vec2::new(
-                        compensated_add(n.pos[i].x, dx.x, ln[0]).0,
-                        compensated_add(n.pos[i].y, dx.y, ln[1]).0,
-                    );
-                    *rho = compensated_add(n.rho[i], half * r.drho[i], ln[2]).0;
-                    *rho_k = compensated_add(n.rho_kin[i], half * r.drho[i], ln[3]).0;
-                    for c in 0..4 {
-                        s[c] = sn[c] + half * ds[c];
+        .for_each(
+            |(i, ((((((((x, v), u), rho), rho_k), s), lo), k_out), pr))| {
+                let k = n.kind[i];
+                if !is_mobile(k) {
+                    return;
+                }
+                let a = r.acc[i];
+                let ds = r.dstress[i];
+                let sn = n.stress[i];
+                let ln = n.residual[i];
+                // Water moves with its transport velocity (solver::transport), from this
+                // stage's n and v_s; other kinds with their velocity.
+                let t = r.transport[i];
+                match stage {
+                    Stage::Predictor => {
+                        *v = n.vel[i] + a * half;
+                        let dx = n.vel_adv[i] * half;
+                        *x = Vec2::new(
+                            compensated_add(n.pos[i].x, dx.x, ln[0]).0,
+                            compensated_add(n.pos[i].y, dx.y, ln[1]).0,
+                        );
+                        *rho = compensated_add(n.rho[i], half * r.drho[i], ln[2]).0;
+                        *rho_k = compensated_add(n.rho_kin[i], half * r.drho[i], ln[3]).0;
+                        for c in 0..4 {
+                            s[c] = sn[c] + half * ds[c];
+                        }
+                    }
+                    Stage::Corrector | Stage::KickDrift => {
+                        let v_half = n.vel[i] + a * half;
+                        let (lx, ly);
+                        (*x, [lx, ly]) = drift(n.pos[i], v_half, t, dt, ln);
+                        *v = n.vel[i] + a * dt;
+                        let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
+                        let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
+                        *rho = r1;
+                        *rho_k = k1;
+                        *lo = if stage == Stage::Corrector {
+                            [lx, ly, lr, lk]
+                        } else {
+                            // KickDrift's x is final; its rho is a prediction, whose residual
+                            // the Kick does not read (it finishes keep_half's).
+                            [lx, ly, ln[2], ln[3]]
+                        };
+                        for c in 0..4 {
+                            s[c] = sn[c] + dt * ds[c];
+                        }
+                    }
+                    Stage::Drift => {
+                        // x^{n+1} on v^{n+1/2}; rho, rho_kin and S stay at step n.
+                        *v = n.vel[i] + a * half;
+                        let (lx, ly);
+                        (*x, [lx, ly]) = drift(n.pos[i], *v, t, dt, ln);
+                        (*rho, *rho_k, *s) = (n.rho[i], n.rho_kin[i], sn);
+                        *lo = [lx, ly, ln[2], ln[3]];
+                    }
+                    Stage::Update => {
+                        // phi^{n+1} = phi^n + dt F(x^{n+1}, v^{n+1/2}); x and v stay.
+                        (*x, *v) = (n.pos[i], n.vel[i]);
+                        let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
+                        let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
+                        (*rho, *rho_k) = (r1, k1);
+                        *lo = [ln[0], ln[1], lr, lk];
+                        for c in 0..4 {
+                            s[c] = sn[c] + dt * ds[c];
+                        }
+                    }
+                    Stage::StaggeredKick => {
+                        // v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the rest is final.
+                        *v = n.vel[i] + a * half;
+                        (*x, *rho, *rho_k, *s) = (n.pos[i], n.rho[i], n.rho_kin[i], sn);
+                        *lo = ln;
+                    }
+                    Stage::Kick => {
+                        // From the half kick at x^{n+1}: the position stays.
+                        *v = n.vel[i] + a * half;
+                        *x = n.pos[i];
+                        let (r1, lr) = compensated_add(n.rho[i], half * r.drho[i], ln[2]);
+                        let (k1, lk) = compensated_add(n.rho_kin[i], half * r.drho[i], ln[3]);
+                        *rho = r1;
+                        *rho_k = k1;
+                        *lo = [ln[0], ln[1], lr, lk];
+                        for c in 0..4 {
+                            s[c] = sn[c] + half * ds[c];
+                        }
                     }
                 }
-                Stage::Corrector | Stage::KickDrift => {
-                    let v_half = n.vel[i] + a * half;
-                    let (lx, ly);
-                    (*x, [lx, ly]) = drift(n.pos[i], v_half, t, dt, ln);
-                    *v = n.vel[i] + a * dt;
-                    let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
-                    let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
-                    *rho = r1;
-                    *rho_k = k1;
-                    *lo = if stage == Stage::Corrector {
-                        [lx, ly, lr, lk]
-                    } else {
-                        // KickDrift's x is final; its rho is a prediction, whose residual
-                        // the Kick does not read (it finishes keep_half's).
-                        [lx, ly, ln[2], ln[3]]
-                    };
-                    for c in 0..4 {
-                        s[c] = sn[c] + dt * ds[c];
+                *u = transport_velocity(*v, t);
+                let capped = if k == KIND_SOIL {
+                    // Tension cut-off: soil expanded past the apex of the yield cone has cracked;
+                    // it restarts from the apex density so that recompression loads it at once
+                    // (the rate-form cut-off of Bui et al. 2008 written for the EOS of eq. 19).
+                    rho.max(p.rho_apex_s)
+                } else if k == KIND_SEDIMENT {
+                    // Loose grains carry no tension at all.
+                    rho.max(p.rho0_s)
+                } else {
+                    *rho
+                };
+                if capped != *rho {
+                    *rho = capped;
+                    if matches!(stage, Stage::Corrector | Stage::Kick | Stage::Update) {
+                        // The capped value is exact: its residual goes.
+                        lo[2] = 0.0;
                     }
                 }
-                Stage::Drift => {
-                    // x^{n+1} on v^{n+1/2}; rho, rho_kin and S stay at step n.
-                    *v = n.vel[i] + a * half;
-                    let (lx, ly);
-                    (*x, [lx, ly]) = drift(n.pos[i], *v, t, dt, ln);
-                    (*rho, *rho_k, *s) = (n.rho[i], n.rho_kin[i], sn);
-                    *lo = [lx, ly, ln[2], ln[3]];
+                if erode && is_soil_phase(*k_out) {
+                    *k_out = erosion_step(*k_out, *rho, r.seep[i], p);
                 }
-                Stage::Update => {
-                    // phi^{n+1} = phi^n + dt F(x^{n+1}, v^{n+1/2}); x and v stay.
-                    (*x, *v) = (n.pos[i], n.vel[i]);
-                    let (r1, lr) = compensated_add(n.rho[i], dt * r.drho[i], ln[2]);
-                    let (k1, lk) = compensated_add(n.rho_kin[i], dt * r.drho[i], ln[3]);
-                    (*rho, *rho_k) = (r1, k1);
-                    *lo = [ln[0], ln[1], lr, lk];
-                    for c in 0..4 {
-                        s[c] = sn[c] + dt * ds[c];
-                    }
-                }
-                Stage::StaggeredKick => {
-                    // v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the rest is final.
-                    *v = n.vel[i] + a * half;
-                    (*x, *rho, *rho_k, *s) = (n.pos[i], n.rho[i], n.rho_kin[i], sn);
-                    *lo = ln;
-                }
-                Stage::Kick => {
-                    // From the half kick at x^{n+1}: the position stays.
-                    *v = n.vel[i] + a * half;
-                    *x = n.pos[i];
-                    let (r1, lr) = compensated_add(n.rho[i], half * r.drho[i], ln[2]);
-                    let (k1, lk) = compensated_add(n.rho_kin[i], half * r.drho[i], ln[3]);
-                    *rho = r1;
-                    *rho_k = k1;
-                    *lo = [ln[0], ln[1], lr, lk];
-                    for c in 0..4 {
-                        s[c] = sn[c] + half * ds[c];
-                    }
-                }
-            }
-            *u = transport_velocity(*v, t);
-            let capped = if k == KIND_SOIL {
-                // Tension cut-off: soil expanded past the apex of the yield cone has cracked;
-                // it restarts from the apex density so that recompression loads it at once
-                // (the rate-form cut-off of Bui et al. 2008 written for the EOS of eq. 19).
-                rho.max(p.rho_apex_s)
-            } else if k == KIND_SEDIMENT {
-                // Loose grains carry no tension at all.
-                rho.max(p.rho0_s)
-            } else {
-                *rho
-            };
-            if capped != *rho {
-                *rho = capped;
-                if matches!(stage, Stage::Corrector | Stage::Kick | Stage::Update) {
-                    // The capped value is exact: its residual goes.
-                    lo[2] = 0.0;
-                }
-            }
-        });
-    if matches!(stage, Stage::Corrector | Stage::Kick | Stage::StaggeredKick) {
-        // The erosion law at the end of the step, on the final density and the gradient of
-        // the corrector's rates.
-        out.kind
-            .par_iter_mut()
-            .zip(out.rho.par_iter())
-            .zip(r.seep.par_iter())
-            .for_each(|((k, &rho), &i_up)| {
-                if is_soil_phase(*k) {
-                    *k = erosion_step(*k, rho, i_up, p);
-                }
-            });
-    }
-    eos_all(out, p);
+                eos_particle(*k_out, *rho, pr, s, p);
+            },
+        );
 }
 
 /// The leapfrog's half kick, kept in the start state `n` after `integrate(KickDrift)` read
