@@ -55,15 +55,22 @@ pub fn hash_count(pos: &[Vec2], kind: &[u32], p: &Params, grid: &mut Grid) {
     grid.count.clear();
     grid.count.resize(cells, 0);
     grid.cell_of.resize(pos.len(), 0);
-    for (i, &x) in pos.iter().enumerate() {
-        if kind[i] == KIND_IDLE {
-            grid.cell_of[i] = NO_CELL;
-            continue;
+    // The cells in parallel, the counts in one serial sweep (the same counts).
+    grid.cell_of
+        .par_iter_mut()
+        .zip(pos.par_iter().zip(kind.par_iter()))
+        .for_each(|(c, (&x, &k))| {
+            *c = if k == KIND_IDLE {
+                NO_CELL
+            } else {
+                let (cx, cy) = cell_coords(x, p);
+                cy as u32 * p.grid_nx + cx as u32
+            };
+        });
+    for &c in &grid.cell_of {
+        if c != NO_CELL {
+            grid.count[c as usize] += 1;
         }
-        let (cx, cy) = cell_coords(x, p);
-        let c = (cy as u32 * p.grid_nx + cx as u32) as usize;
-        grid.cell_of[i] = c as u32;
-        grid.count[c] += 1;
     }
 }
 

@@ -86,17 +86,23 @@ pub struct Rates {
 /// drag coefficient D (`drag_coefficient`); zero for walls and idle slots.
 pub fn particle_terms(st: &State, p: &Params, out: &mut Vec<[f32; 4]>) {
     out.resize(st.len(), [0.0; 4]);
-    out.par_iter_mut().enumerate().for_each(|(i, t)| {
-        let k = st.kind[i];
-        *t = if k == KIND_WATER {
-            [p.mass_w / st.rho[i], 0.0, 0.0, 0.0]
-        } else if is_porous(k) {
-            let n = skeleton_porosity(st.rho_kin[i], p);
-            [p.mass_s / st.rho_kin[i], n, drag_coefficient(n, p), 0.0]
-        } else {
-            [0.0; 4]
-        };
-    });
+    out.par_iter_mut()
+        .enumerate()
+        .for_each(|(i, t)| *t = particle_term(st, i, p));
+}
+
+/// `particle_terms` of particle i.
+#[inline]
+pub fn particle_term(st: &State, i: usize, p: &Params) -> [f32; 4] {
+    let k = st.kind[i];
+    if k == KIND_WATER {
+        [p.mass_w / st.rho[i], 0.0, 0.0, 0.0]
+    } else if is_porous(k) {
+        let n = skeleton_porosity(st.rho_kin[i], p);
+        [p.mass_s / st.rho_kin[i], n, drag_coefficient(n, p), 0.0]
+    } else {
+        [0.0; 4]
+    }
 }
 
 impl Rates {

@@ -36,7 +36,7 @@
 //! support, shows each side its own pressure: a dynamic-boundary particle holds one
 //! pressure for both sides and drove a spurious 3 cm/s circulation upstream of the pile.
 
-use super::{particle_terms, Rates};
+use super::{particle_term, Rates};
 use crate::physics::{
     buoyancy_share, is_boundary, is_porous, is_soil_phase, is_soil_wall, load_acceleration,
     soil_drag_share, soil_wall_shear_sign, Params, DRAG_IMPLICIT, KIND_WATER,
@@ -78,26 +78,46 @@ pub fn viscous_stress(l: [f32; 4], mu: f32) -> [f32; 3] {
 }
 
 // CPU only: per-particle values the shader computes per pair (the same values).
-/// Each particle's stress over its density squared (`Rates::stress_r2`): water
+/// Particle i's stress over its density squared (`Rates::stress_r2`): water
 /// [P, tau_xx, tau_yy, tau_xy] / rho^2 (eqs. 14, 15), soil phase [sigma_xx, sigma_yy,
-/// sigma_xy, 0] / rho_kin^2 with sigma = -P I + S (eq. 18).
-fn stress_over_rho2(st: &State, r: &Rates, p: &Params, out: &mut Vec<[f32; 4]>) {
-    out.resize(st.len(), [0.0; 4]);
-    out.par_iter_mut().enumerate().for_each(|(i, o)| {
-        let k = st.kind[i];
-        let pr = st.pressure[i];
-        *o = if k == KIND_WATER {
-            let ir2 = 1.0 / (st.rho[i] * st.rho[i]);
-            let tau = viscous_stress(r.grad_v[i], p.mu_w);
-            [pr * ir2, tau[0] * ir2, tau[1] * ir2, tau[2] * ir2]
-        } else if is_soil_phase(k) {
-            let ir2 = 1.0 / (st.rho_kin[i] * st.rho_kin[i]);
-            let s = st.stress[i];
-            [(s[0] - pr) * ir2, (s[1] - pr) * ir2, s[2] * ir2, 0.0]
-        } else {
-            [0.0; 4]
-        };
-    });
+/// sigma_xy, 0] / rho_kin^2 with sigma = -P I + S (eq. 18); its velocity gradient `l`.
+#[inline]
+fn stress_over_rho2(st: &State, i: usize, l: [f32; 4], p: &Params) -> [f32; 4] {
+    let k = st.kind[i];
+    let pr = st.pressure[i];
+    if k == KIND_WATER {
+        let ir2 = 1.0 / (st.rho[i] * st.rho[i]);
+        let tau = viscous_stress(l, p.mu_w);
+        [pr * ir2, tau[0] * ir2, tau[1] * ir2, tau[2] * ir2]
+    } else if is_soil_phase(k) {
+        let ir2 = 1.0 / (st.rho_kin[i] * st.rho_kin[i]);
+        let s = st.stress[i];
+        [(s[0] - pr) * ir2, (s[1] - pr) * ir2, s[2] * ir2, 0.0]
+    } else {
+        [0.0; 4]
+    }
+}
+
+/// Each particle's `particle_term` and `stress_over_rho2` into `r.terms` and
+/// `r.stress_r2`, in one parallel loop.
+fn per_particle(st: &State, p: &Params, r: &mut Rates) {
+    let n = st.len();
+    let (mut terms, mut sr2) = (
+        std::mem::take(&mut r.terms),
+        std::mem::take(&mut r.stress_r2),
+    );
+    terms.resize(n, [0.0; 4]);
+    sr2.resize(n, [0.0; 4]);
+    terms
+        .par_iter_mut()
+        .zip(sr2.par_iter_mut())
+        .zip(r.grad_v.par_iter())
+        .enumerate()
+        .for_each(|(i, ((t, s), &l))| {
+            *t = particle_term(st, i, p);
+            *s = stress_over_rho2(st, i, l, p);
+        });
+    (r.terms, r.stress_r2) = (terms, sr2);
 }
 
 /// Acceleration of water particle i (gravity not included; with the drag when it is
@@ -248,12 +268,7 @@ fn soil_acc(
 /// velocities `drag_vel` (module doc).
 pub fn momentum(st: &State, drag_vel: &[Vec2], grid: &Grid, p: &Params, r: &mut Rates) {
     let gvec = Vec2::new(0.0, -p.gravity);
-    let mut terms = std::mem::take(&mut r.terms);
-    particle_terms(st, p, &mut terms);
-    r.terms = terms;
-    let mut sr2 = std::mem::take(&mut r.stress_r2);
-    stress_over_rho2(st, r, p, &mut sr2);
-    r.stress_r2 = sr2;
+    per_particle(st, p, r);
     // The explicit drag adds in here; the implicit drag pass reads the accelerations
     // without it from `acc_free` (`cpu::drag`).
     let explicit = p.drag != DRAG_IMPLICIT;

@@ -69,66 +69,77 @@ pub fn dt_floor(p: &Params, ph: Phases) -> f32 {
     }
 }
 
-/// The checks of `CpuSolver::check`, run on any backend's read-back state.
+/// The checks of `CpuSolver::check`, run on any backend's read-back state: the error of the
+/// first particle (in index order) that fails one, checked in parallel.
 pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), StepError> {
+    use rayon::prelude::*;
+    match (0..st.len())
+        .into_par_iter()
+        .find_map_first(|i| check_particle(st, i, p, step, time).err())
+    {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// The checks of `check_state` on particle i.
+fn check_particle(st: &State, i: usize, p: &Params, step: u64, time: f64) -> Result<(), StepError> {
     // The grid spans the tank, its walls and a margin; outside it a particle has left.
     let x1 = p.grid_x0 + p.grid_nx as f32 * p.cell_size;
     let y1 = p.grid_y0 + p.grid_ny as f32 * p.cell_size;
-    for i in 0..st.len() {
-        if st.kind[i] == KIND_IDLE {
-            continue;
-        }
-        let kind = KIND_NAMES[st.kind[i] as usize];
-        let x = st.pos[i];
-        let bad_field = if !x.is_finite() {
-            Some("position")
-        } else if !st.vel[i].is_finite() {
-            Some("velocity")
-        } else if !st.rho[i].is_finite() || !st.pressure[i].is_finite() {
-            Some("density")
-        } else if !st.stress[i].iter().all(|v| v.is_finite()) {
-            Some("stress")
-        } else {
-            None
-        };
-        let k = st.kind[i];
-        if bad_field.is_none() && crate::physics::is_mobile(k) {
-            let rho0 = if k == KIND_WATER { p.rho0_w } else { p.rho0_s };
-            let (lo, hi) = (DENSITY_RANGE.0 * rho0, DENSITY_RANGE.1 * rho0);
-            let rho = st.rho[i];
-            if !(lo..=hi).contains(&rho) {
-                return Err(StepError::Density {
-                    step,
-                    time,
-                    id: st.id[i] as usize,
-                    kind,
-                    rho,
-                    lo,
-                    hi,
-                });
-            }
-        }
-        if let Some(field) = bad_field {
-            let id = st.id[i] as usize;
-            return Err(StepError::NonFinite {
+    if st.kind[i] == KIND_IDLE {
+        return Ok(());
+    }
+    let kind = KIND_NAMES[st.kind[i] as usize];
+    let x = st.pos[i];
+    let bad_field = if !x.is_finite() {
+        Some("position")
+    } else if !st.vel[i].is_finite() {
+        Some("velocity")
+    } else if !st.rho[i].is_finite() || !st.pressure[i].is_finite() {
+        Some("density")
+    } else if !st.stress[i].iter().all(|v| v.is_finite()) {
+        Some("stress")
+    } else {
+        None
+    };
+    let k = st.kind[i];
+    if bad_field.is_none() && crate::physics::is_mobile(k) {
+        let rho0 = if k == KIND_WATER { p.rho0_w } else { p.rho0_s };
+        let (lo, hi) = (DENSITY_RANGE.0 * rho0, DENSITY_RANGE.1 * rho0);
+        let rho = st.rho[i];
+        if !(lo..=hi).contains(&rho) {
+            return Err(StepError::Density {
                 step,
                 time,
-                id,
+                id: st.id[i] as usize,
                 kind,
-                field,
+                rho,
+                lo,
+                hi,
             });
         }
-        if x.x < p.grid_x0 || x.x > x1 || x.y < p.grid_y0 || x.y > y1 {
-            let id = st.id[i] as usize;
-            return Err(StepError::LeftTank {
-                step,
-                time,
-                id,
-                kind,
-                x: x.x,
-                y: x.y,
-            });
-        }
+    }
+    if let Some(field) = bad_field {
+        let id = st.id[i] as usize;
+        return Err(StepError::NonFinite {
+            step,
+            time,
+            id,
+            kind,
+            field,
+        });
+    }
+    if x.x < p.grid_x0 || x.x > x1 || x.y < p.grid_y0 || x.y > y1 {
+        let id = st.id[i] as usize;
+        return Err(StepError::LeftTank {
+            step,
+            time,
+            id,
+            kind,
+            x: x.x,
+            y: x.y,
+        });
     }
     Ok(())
 }
