@@ -1,7 +1,7 @@
 //! Integration in both schemes of `solver::schedule` with the equations of state and the
 //! Mohr-Coulomb return in the same pass (shaders/integrate.wgsl), the GPU twin of
-//! `cpu::integrate::integrate` followed by `solver::eos_all` (and, in the leapfrog's
-//! KickDrift, `cpu::integrate::keep_half`, written into `start`). Reads y^n (`start`) and
+//! `cpu::integrate::integrate` with its per-particle `solver::eos::eos_particle` (and, in
+//! the leapfrog's KickDrift, `cpu::integrate::keep_half`, written into `start`). Reads y^n (`start`) and
 //! the rates, writes `out` (another `GpuParticles`: ping-pong); dt comes from the clock
 //! (`timestep::Clock`, bound as a uniform). Every particle's out fields are written: walls,
 //! pile and held soil (and every particle when dt = 0) are copied from `start`.
