@@ -63,6 +63,28 @@ impl State {
         self.residual.push([0.0; 4]);
     }
 
+    /// `clone_from(o)` with the fields copied by two threads, about half the bytes each (a
+    /// step copies its start state: one memcpy of every field takes one core's bandwidth).
+    pub fn copy_from(&mut self, o: &State) {
+        rayon::join(
+            || {
+                self.pos.clone_from(&o.pos);
+                self.stress.clone_from(&o.stress);
+                self.pos0.clone_from(&o.pos0);
+                self.rho.clone_from(&o.rho);
+                self.kind.clone_from(&o.kind);
+            },
+            || {
+                self.vel.clone_from(&o.vel);
+                self.residual.clone_from(&o.residual);
+                self.vel_adv.clone_from(&o.vel_adv);
+                self.pressure.clone_from(&o.pressure);
+                self.id.clone_from(&o.id);
+                self.rho_kin.clone_from(&o.rho_kin);
+            },
+        );
+    }
+
     /// Reorder every field so that new index k holds old particle `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
         reorder(&mut self.pos, order);

@@ -220,7 +220,7 @@ impl CpuSolver {
         let (dt, capped) = self.choose_dt(dt_cap)?;
         // y^n is kept in `start`; `state` becomes y^{n+1/2}, then y^{n+1}. Fields a stage
         // does not write (boundary positions, held soil) keep their y^n values.
-        self.start.clone_from(&self.state);
+        self.start.copy_from(&self.state);
         integrate::integrate(
             &self.start,
             &self.rates,

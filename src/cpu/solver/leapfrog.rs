@@ -32,7 +32,7 @@ impl CpuSolver {
         let (dt, capped) = self.one_evaluation_start(dt_cap)?;
         // `state` becomes the predicted y* at x^{n+1}, `start` the half kick; the Kick
         // finishes `state` from `start` with F* = F(y*).
-        self.start.clone_from(&self.state);
+        self.start.copy_from(&self.state);
         integrate::integrate(
             &self.start,
             &self.rates,
@@ -66,7 +66,7 @@ impl CpuSolver {
         let (dt, capped) = self.one_evaluation_start(dt_cap)?;
         // `state` y^n -> Drift -> x^{n+1}, v^{n+1/2}; its rates; Update into `start`; the
         // momentum there; StaggeredKick back into `state`: y^{n+1} (the GPU's ping-pong).
-        self.start.clone_from(&self.state);
+        self.start.copy_from(&self.state);
         let (st, start, grid, rates) = (
             &mut self.state,
             &mut self.start,
