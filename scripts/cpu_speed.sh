@@ -3,9 +3,9 @@
 # "CPU passes"):
 #   1. the dam break at about 21,000 particles (dx = 1.54 mm) and the flagship at about
 #      64,000 (dx = 3 mm), each integrator of SCHEMES (default: the staggered leapfrog, the
-#      default since 2026-12-25, and the leapfrog), `bench --passes` (particle-steps/s and each pass's
-#      ms), REPEAT times, the best rate and the fastest call of each pass kept (the cores'
-#      speed drifts by tens of per cent over minutes here);
+#      default since 2026-12-25, and the leapfrog), `bench --passes` (particle-steps/s and
+#      each pass's ms), REPEAT times, the best and the median rate and the fastest call of
+#      each pass kept (the cores' speed drifts by up to 2 x over minutes here);
 #   2. the cost growth: the flagship at dx = 1 cm, 5 mm, 2.5 mm and 1 mm (6,132 to 545,182
 #      particles), `bench` fits time per step ∝ N^b (`cost growth` line).
 # With BASE (another seepsph binary, e.g. one built from an older commit) each bench of part 1
@@ -32,8 +32,8 @@ runs=(
   "dam_break|cases/dam_break.toml|0.00154"
   "kodaka2001|cases/kodaka2001.toml|0.003"
 )
-echo "| binary | case | integrator | particles | best particle-steps/s | grid ms | density ms | momentum ms |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| binary | case | integrator | particles | best particle-steps/s | median | grid ms | density ms | momentum ms |"
+echo "|---|---|---|---|---|---|---|---|---|"
 for r in "${runs[@]}"; do
   IFS='|' read -r name case dx <<<"$r"
   for scheme in ${SCHEMES:-staggered leapfrog}; do
@@ -53,9 +53,11 @@ import json, sys
 label, name, scheme, files = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
 runs = [json.load(open(f))["results"][0] for f in files]
 best = max(r["particle_steps_per_s"] for r in runs)
+import statistics
+median = statistics.median(r["particle_steps_per_s"] for r in runs)
 ms = lambda p: min(q["ms_per_call"] for r in runs for q in r["passes"] if q["pass"] == p)
 print(f"| {label} | {name} | {scheme} | {runs[0]['particles']:,} | {best:.3e} | "
-      f"{ms('grid'):.2f} | {ms('density_strain_rate'):.2f} | {ms('momentum'):.2f} |")
+      f"{median:.3e} | {ms('grid'):.2f} | {ms('density_strain_rate'):.2f} | {ms('momentum'):.2f} |")
 EOF
     done
   done
