@@ -749,6 +749,37 @@ fn check_state_names_step_time_kind_and_particle() {
     );
 }
 
+/// With several bad particles the check (run in parallel) names the first in index order,
+/// every time: the message does not depend on which thread found one first.
+#[test]
+fn check_state_names_the_first_bad_particle_in_index_order() {
+    let c = case::parse(LEAKY, "LEAKY").unwrap();
+    let mut setup = sim::setup(&c);
+    let p = setup.params;
+    for i in 0..setup.state.len() {
+        if setup.state.kind[i] == KIND_WATER {
+            setup.state.rho[i] = p.rho0_w;
+        }
+    }
+    let water: Vec<usize> = (0..setup.state.len())
+        .filter(|&i| setup.state.kind[i] == KIND_WATER)
+        .collect();
+    let (first, last) = (water[water.len() / 3], *water.last().unwrap());
+    let mut st = setup.state.clone();
+    st.pos[last].x = f32::NAN;
+    st.vel[first].x = f32::INFINITY;
+    let id = st.id[first];
+    for _ in 0..20 {
+        let e = seepsph::solver::check_state(&st, &p, 1, 0.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("water particle {id} has a non-finite velocity")),
+            "want particle {id} (index {first}), the first bad one: {e}"
+        );
+    }
+}
+
 /// PROBABLE BUG (src/cpu/mod.rs `check_state`): the particle named in a StepError is its
 /// current array index `i`, but the solver reorders particles every REORDER_EVERY steps
 /// (starting at step 0), so the index is not the particle's stable number `State::id`, and
