@@ -1,6 +1,6 @@
 // Time integration (cpu::integrate::integrate, eqs. 31-35, both schemes of
 // solver::schedule), then the equations of state and the Mohr-Coulomb return
-// (solver::eos_all) in the same pass:
+// (solver::eos::eos_particle) in the same pass:
 //   predictor:  phi^{n+1/2} = phi^n + dt/2 F(y^n),        x^{n+1/2} = x^n + dt/2 u^n
 //   corrector:  phi^{n+1}   = phi^n + dt F(y^{n+1/2}),    x^{n+1}   = x^n + dt u^{n+1/2}
 //   kick-drift: the corrector's formula with F^n (the predicted state), and the half kick
@@ -201,7 +201,7 @@ fn integrate(
                 k = k_new;
             }
         }
-        // eos_all
+        // eos_particle
         if k == KIND_WATER {
             pr = tait_pressure(rho, params);
         } else if k == KIND_SOIL {

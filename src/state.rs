@@ -65,22 +65,36 @@ impl State {
 
     /// `clone_from(o)` with the fields copied by two threads, about half the bytes each (a
     /// step copies its start state: one memcpy of every field takes one core's bandwidth).
+    /// `o` is taken apart field by field, so a field added to `State` cannot be left out.
     pub fn copy_from(&mut self, o: &State) {
+        let State {
+            pos,
+            vel,
+            rho,
+            stress,
+            pressure,
+            kind,
+            id,
+            pos0,
+            vel_adv,
+            rho_kin,
+            residual,
+        } = o;
         rayon::join(
             || {
-                self.pos.clone_from(&o.pos);
-                self.stress.clone_from(&o.stress);
-                self.pos0.clone_from(&o.pos0);
-                self.rho.clone_from(&o.rho);
-                self.kind.clone_from(&o.kind);
+                self.pos.clone_from(pos);
+                self.stress.clone_from(stress);
+                self.pos0.clone_from(pos0);
+                self.rho.clone_from(rho);
+                self.kind.clone_from(kind);
             },
             || {
-                self.vel.clone_from(&o.vel);
-                self.residual.clone_from(&o.residual);
-                self.vel_adv.clone_from(&o.vel_adv);
-                self.pressure.clone_from(&o.pressure);
-                self.id.clone_from(&o.id);
-                self.rho_kin.clone_from(&o.rho_kin);
+                self.vel.clone_from(vel);
+                self.residual.clone_from(residual);
+                self.vel_adv.clone_from(vel_adv);
+                self.pressure.clone_from(pressure);
+                self.id.clone_from(id);
+                self.rho_kin.clone_from(rho_kin);
             },
         );
     }

@@ -44,9 +44,9 @@ fn drift(x: Vec2, v_half: Vec2, t: [f32; 4], dt: f32, lo: [f32; 4]) -> (Vec2, [f
 /// Advance `out` from `n` (the state at the start of the step) with rates `r`.
 pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &mut State) {
     let half = 0.5 * dt;
-    // The erosion law at the end of the step, on the final density and the gradient of the
-    // corrector's rates.
-    let erode = matches!(stage, Stage::Corrector | Stage::Kick | Stage::StaggeredKick);
+    // The step's last stage: the erosion law there, on the final density and the gradient
+    // of the corrector's rates (integrate.wgsl's `last`).
+    let last = matches!(stage, Stage::Corrector | Stage::Kick | Stage::StaggeredKick);
     // One loop per particle: its stage, its erosion, its EOS (one parallel region, not three).
     out.pos
         .par_iter_mut()
@@ -164,7 +164,7 @@ pub fn integrate(n: &State, r: &Rates, dt: f32, stage: Stage, p: &Params, out: &
                         lo[2] = 0.0;
                     }
                 }
-                if erode && is_soil_phase(*k_out) {
+                if last && is_soil_phase(*k_out) {
                     *k_out = erosion_step(*k_out, *rho, r.seep[i], p);
                 }
                 eos_particle(*k_out, *rho, pr, s, p);

@@ -73,20 +73,28 @@ pub fn dt_floor(p: &Params, ph: Phases) -> f32 {
 /// first particle (in index order) that fails one, checked in parallel.
 pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), StepError> {
     use rayon::prelude::*;
+    // The grid spans the tank, its walls and a margin; outside it a particle has left.
+    let top_right = (
+        p.grid_x0 + p.grid_nx as f32 * p.cell_size,
+        p.grid_y0 + p.grid_ny as f32 * p.cell_size,
+    );
     match (0..st.len())
         .into_par_iter()
-        .find_map_first(|i| check_particle(st, i, p, step, time).err())
+        .find_map_first(|i| check_particle(st, i, p, top_right, (step, time)).err())
     {
         Some(e) => Err(e),
         None => Ok(()),
     }
 }
 
-/// The checks of `check_state` on particle i.
-fn check_particle(st: &State, i: usize, p: &Params, step: u64, time: f64) -> Result<(), StepError> {
-    // The grid spans the tank, its walls and a margin; outside it a particle has left.
-    let x1 = p.grid_x0 + p.grid_nx as f32 * p.cell_size;
-    let y1 = p.grid_y0 + p.grid_ny as f32 * p.cell_size;
+/// The checks of `check_state` on particle i; `(x1, y1)` the grid's top right corner.
+fn check_particle(
+    st: &State,
+    i: usize,
+    p: &Params,
+    (x1, y1): (f32, f32),
+    (step, time): (u64, f64),
+) -> Result<(), StepError> {
     if st.kind[i] == KIND_IDLE {
         return Ok(());
     }
