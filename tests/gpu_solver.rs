@@ -7,8 +7,9 @@
 //! mesa-vulkan-drivers. Backend: WGPU_BACKEND=vulkan (lavapipe) or gl (llvmpipe); set
 //! XDG_RUNTIME_DIR=/tmp in a container.
 //!
-//! States are compared by particle id (`State::by_id`): the CPU reorders its particles into
-//! cell order every 50 steps, the GPU never does (its index is the id).
+//! States are compared by particle id (`State::by_id`): both backends reorder their
+//! particles into cell order every 50 steps, and a particle within rounding of a cell edge
+//! can take a different slot on each.
 
 mod common;
 use seepsph::case;
@@ -16,11 +17,12 @@ use seepsph::cpu::CpuSolver;
 use seepsph::gpu::solver::GpuSolver;
 use seepsph::gpu::{ContextOptions, GpuContext};
 use seepsph::physics::{
-    Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, KIND_NAMES,
-    KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
+    Params, DRAG_IMPLICIT, INTEGRATOR_LEAPFROG, INTEGRATOR_PREDICTOR_CORRECTOR, KIND_IDLE,
+    KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
 };
 use seepsph::sim;
-use seepsph::solver::Solver;
+use seepsph::solver::grid::Grid;
+use seepsph::solver::{Solver, REORDER_EVERY};
 use seepsph::state::State;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -997,5 +999,95 @@ fn gpu_stops_at_a_non_finite_state() {
         g.time() < 0.001,
         "the clock stopped at once, t = {}",
         g.time()
+    );
+}
+
+/// The GPU puts its particles in cell order at the steps the CPU does (`gpu::reorder`): at
+/// the first step into exactly the CPU's order, since both start from the same positions
+/// (the CPU's `cell_order`: idle slots last in index order), from a dam break shuffled with
+/// idle slots among the others and from the flagship with its spare inflow slots; the
+/// initial positions and kinds follow their particles. Then, at the first multiple of
+/// `REORDER_EVERY` steps at which particles have changed cells, into the cell order of
+/// its own state.
+#[test]
+fn gpu_reorders_into_the_cpus_cell_order() {
+    for name in ["dam_break.toml", "kodaka2001.toml"] {
+        let (mut params, mut init, _) = setup_with(name, true);
+        if name == "dam_break.toml" {
+            let mut rng = common::Lcg(7);
+            let mut order: Vec<u32> = (0..init.len() as u32).collect();
+            for i in (1..order.len()).rev() {
+                order.swap(i, rng.bits() as usize % (i + 1));
+            }
+            init.permute(&order);
+            for i in (0..init.len()).step_by(7) {
+                if init.kind[i] == KIND_WATER {
+                    init.kind[i] = KIND_IDLE;
+                }
+            }
+        }
+        params.n_particles = init.len() as u32;
+        let mut cpu = CpuSolver::new(params, init.clone());
+        let mut gpu = gpu_solver(params, init.clone());
+        cpu.advance(INF, 1).unwrap();
+        gpu.advance(INF, 1).unwrap();
+        let (c, g) = (cpu.state().clone(), gpu.state().clone());
+        let idle = c.kind.iter().filter(|&&k| k == KIND_IDLE).count();
+        eprintln!("{name}: {} particles, {idle} idle", c.len());
+        assert!(idle > 0, "{name}: no idle slot");
+        assert!(
+            c.id != init.id,
+            "{name}: the initial state is already in cell order"
+        );
+        assert_eq!(
+            first_diff(&g.id, &c.id),
+            None,
+            "{name}: the order after the first step"
+        );
+        let slot: std::collections::HashMap<u32, usize> =
+            init.id.iter().enumerate().map(|(i, &d)| (d, i)).collect();
+        for i in 0..g.len() {
+            let j = slot[&g.id[i]];
+            assert_eq!(
+                g.pos0[i], init.pos0[j],
+                "{name}: pos0 of particle {}",
+                g.id[i]
+            );
+            assert_eq!(g.kind[i], c.kind[i], "{name}: kind of particle {}", g.id[i]);
+        }
+    }
+    let (mut cpu, mut gpu, params, _) = both("dam_break.toml", LEAPFROG);
+    let _ = cpu.state();
+    let mut steps = REORDER_EVERY;
+    let (s, expected) = loop {
+        gpu.advance(INF, steps).unwrap();
+        let s = gpu.state().clone();
+        let mut grid = Grid::default();
+        grid.build_cells(&s.pos, &s.kind, &params);
+        let order: Vec<u32> = grid
+            .cell_order()
+            .iter()
+            .map(|&o| s.id[o as usize])
+            .collect();
+        if order != s.id {
+            break (s, order);
+        }
+        assert!(
+            steps < 20 * REORDER_EVERY,
+            "dam break: no particle changed cells"
+        );
+        steps += REORDER_EVERY;
+    };
+    gpu.advance(INF, steps + 1).unwrap();
+    let after = gpu.state().clone();
+    let moved = (0..s.len()).filter(|&i| expected[i] != s.id[i]).count();
+    eprintln!(
+        "dam break: step {steps}, {moved} of {} particles move",
+        s.len()
+    );
+    assert_eq!(
+        first_diff(&after.id, &expected),
+        None,
+        "the order after step {steps}"
     );
 }

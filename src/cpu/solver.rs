@@ -10,16 +10,13 @@ use super::{
 use crate::physics::{Params, KIND_NAMES};
 use crate::solver::grid::Grid;
 use crate::solver::{
-    check_state, dt_floor, flow, has_pass, is_filter_step, leapfrog, phases, renormalised_delta,
-    staggered, Carried, InflowState, Phases, Stage, StepError, PASSES,
+    check_state, dt_floor, flow, has_pass, is_filter_step, is_reorder_step, leapfrog, phases,
+    renormalised_delta, staggered, Carried, InflowState, Phases, Stage, StepError, PASSES,
 };
 use crate::state::State;
 use glam::Vec2;
 
 mod leapfrog;
-
-/// Steps between reorderings of the particles into cell order.
-pub const REORDER_EVERY: u64 = 50;
 
 pub struct CpuSolver {
     pub params: Params,
@@ -161,7 +158,7 @@ impl CpuSolver {
                 });
             }
         }
-        if self.steps.is_multiple_of(REORDER_EVERY) {
+        if is_reorder_step(self.steps) {
             // Particles in cell order: neighbours sit close in memory. Deterministic.
             self.grid.build_cells(&self.state.pos, &self.state.kind, &p);
             let order = self.grid.cell_order();

@@ -22,12 +22,16 @@ pub struct GpuParticles {
     /// Deviatoric stress (sxx, syy, sxy, szz) as vec4<f32>.
     pub stress: wgpu::Buffer,
     /// Kinds change only at the start of a step (inflow/outflow), so the two ping-pong sets
-    /// of the solver share one kind buffer (`share_kind_and_pos0`).
+    /// of the solver share one kind buffer (`share_kind_pos0_and_id`).
     pub kind: wgpu::Buffer,
     /// Initial positions (`State::pos0`), by which the momentum pass finds the surface
     /// load's rows; never written on the GPU (a particle the inflow adds has a stale one:
     /// only soil is loaded). Shared by the two sets like `kind`.
     pub pos0: wgpu::Buffer,
+    /// The particles' stable numbers (`State::id`): no pass reads them; `gpu::reorder`
+    /// permutes them with the rest, and the host reads them back to know which particle
+    /// sits in which slot. Shared by the two sets like `kind`.
+    pub id: wgpu::Buffer,
     /// The case's `Params::drag`: with the implicit drag the momentum pass writes
     /// `GpuRates::acc_free` and the drag pass `acc` (`gpu::drag`).
     pub drag: u32,
@@ -50,14 +54,16 @@ impl GpuParticles {
             stress: storage_init(device, "stress", &st.stress),
             kind: storage_init(device, "kind", &st.kind),
             pos0: storage_init(device, "pos0", &st.pos0),
+            id: storage_init(device, "id", &st.id),
             drag: p.drag,
         }
     }
 
-    /// Use `other`'s kind and pos0 buffers from now on (the two sets of a solver).
-    pub fn share_kind_and_pos0(&mut self, other: &GpuParticles) {
+    /// Use `other`'s kind, pos0 and id buffers from now on (the two sets of a solver).
+    pub fn share_kind_pos0_and_id(&mut self, other: &GpuParticles) {
         self.kind = other.kind.clone();
         self.pos0 = other.pos0.clone();
+        self.id = other.id.clone();
     }
 }
 

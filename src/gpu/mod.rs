@@ -2,7 +2,7 @@
 //!
 //! The context (adapter choice, limits), the shared shader module, one type per pass (grid:
 //! hash/count, multi-level scan, deterministic scatter; density and strain rate; stress
-//! rate; momentum; the implicit drag; dt reduction and clock; predictor/corrector; inflow/outflow) and the step
+//! rate; momentum; the implicit drag; dt reduction and clock; predictor/corrector; inflow/outflow; the reorder into cell order) and the step
 //! schedule (`solver`). Every pass is checked against the CPU in tests/gpu_*.rs.
 
 pub mod adapters;
@@ -17,6 +17,7 @@ pub mod inflow;
 pub mod integrate;
 pub mod momentum;
 pub mod pore_transport;
+pub mod reorder;
 pub mod scan;
 pub mod shader;
 pub mod solver;

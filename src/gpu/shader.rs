@@ -33,6 +33,9 @@ pub const TIMESTEP: &str = include_str!("../../shaders/timestep.wgsl");
 pub const INFLOW: &str = include_str!("../../shaders/inflow.wgsl");
 /// Soil filter: linear MLS fit of the soil density and stress (cpu::filter).
 pub const FILTER: &str = include_str!("../../shaders/filter.wgsl");
+/// The particles put in cell order every `solver::REORDER_EVERY` steps (`gpu::reorder`,
+/// which prepends the constant).
+pub const REORDER: &str = include_str!("../../shaders/reorder.wgsl");
 /// Predictor / corrector, EOS and Mohr-Coulomb return (cpu::integrate).
 pub const INTEGRATE: &str = include_str!("../../shaders/integrate.wgsl");
 
@@ -72,5 +75,6 @@ pub fn all_composed() -> Vec<(&'static str, String)> {
         ("integrate.wgsl", compose(INTEGRATE, WG_PARTICLES)),
         ("inflow.wgsl", compose(INFLOW, WG_PARTICLES)),
         ("filter.wgsl", compose(FILTER, WG_PARTICLES)),
+        ("reorder.wgsl", super::reorder::source(WG_PARTICLES)),
     ]
 }

@@ -23,8 +23,9 @@
 //! The non-finite / left-the-tank check runs on each read-back state. `driver` implements
 //! `Solver` on top of this schedule; `readback` holds the state read-backs, the restore from
 //! a checkpoint and the per-pass timing; `groups` the bind groups of the rate passes.
-//! Particles are not reordered on the GPU (the CPU reorders them into cell order every 50
-//! steps for cache locality), so GPU index = particle id. The two sets share one kind
+//! Every `solver::REORDER_EVERY` steps, after the inflow, the particles of set k are put in
+//! cell order into set o (`gpu::reorder`, as the CPU path does), and the step runs from set
+//! o; the host reads the particle ids back with the state. The two sets share one kind
 //! buffer: only the inflow pass changes kinds, at the start of a step.
 
 mod driver;
@@ -43,6 +44,7 @@ use super::inflow::Inflow;
 use super::integrate::{stage_index, Integrate, Stage, STAGES};
 use super::momentum::Momentum;
 use super::pore_transport::PoreTransport;
+use super::reorder::{Reorder, ReorderGroups};
 use super::shader::WG_PARTICLES;
 use super::stress::StressRate;
 use super::timestep::{Clock, TimeStep};
@@ -50,7 +52,8 @@ use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::InflowState;
 use crate::solver::{
-    flow, has_pass, is_filter_step, leapfrog, phases, renormalised_delta, staggered, StepError,
+    flow, has_pass, is_filter_step, is_reorder_step, leapfrog, phases, renormalised_delta,
+    staggered, StepError,
 };
 use crate::state::State;
 use groups::RateGroups;
@@ -75,6 +78,7 @@ struct Passes {
     inflow: Option<Inflow>,
     /// Only for cases with `filter_every > 0`.
     filter: Option<SoilFilter>,
+    reorder: Reorder,
 }
 
 pub struct GpuSolver {
@@ -98,6 +102,7 @@ pub struct GpuSolver {
     inflow_groups: Option<[wgpu::BindGroup; 2]>,
     /// filter bind groups [k]: reads set k, writes set 1 - k.
     filter_groups: Option<[wgpu::BindGroup; 2]>,
+    reorder_groups: ReorderGroups,
     /// Inflow/outflow counters as last read back.
     flow: InflowState,
     /// The set holding y^n.
@@ -145,13 +150,14 @@ impl GpuSolver {
             inflow: flow::active(&params)
                 .then(|| Inflow::new(device, wg, &flow, params.inflow_cols)),
             filter: (params.filter_every > 0).then(|| SoilFilter::new(device, wg)),
+            reorder: Reorder::new(device, wg),
         };
         let mut sets = [
             GpuParticles::upload(device, &params, &state),
             GpuParticles::upload(device, &params, &state),
         ];
         let (first, second) = sets.split_at_mut(1);
-        second[0].share_kind_and_pos0(&first[0]);
+        second[0].share_kind_pos0_and_id(&first[0]);
         let grids = [0, 1].map(|k| {
             let st = &sets[k];
             GpuGrid::new(device, &passes.grid, &params, &st.params, &st.pos, &st.kind)
@@ -184,6 +190,15 @@ impl GpuSolver {
             .filter
             .as_ref()
             .map(|f| [0, 1].map(|k| f.bind(device, &clock_buf, &sets[k], &grids[k], &sets[1 - k])));
+        let reorder_groups = ReorderGroups::new(
+            device,
+            &passes.reorder,
+            &sets,
+            &grids,
+            &rates,
+            &residual,
+            &clock_buf,
+        );
         let readback = Readback::new(device, n as u64 * 16);
         let errors = [
             pollster::block_on(invalid.pop()),
@@ -213,6 +228,7 @@ impl GpuSolver {
             rates_ready: false,
             inflow_groups,
             filter_groups,
+            reorder_groups,
             flow,
             current: 0,
             clock,
@@ -279,24 +295,43 @@ impl GpuSolver {
     }
 
     /// Record one whole step with y^n in set k; `filter`: the step starts with the soil
-    /// filter; `prologue`: (leapfrog) the rates of set k are evaluated first.
+    /// filter; `prologue`: (leapfrog) the rates of set k are evaluated first; `reorder`: the
+    /// particles are put in cell order after the inflow, into set 1 - k, from which the step
+    /// then runs. Returns the set that holds y^{n+1}.
     fn record_step(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         k: usize,
         filter: bool,
         prologue: bool,
-    ) {
+        reorder: bool,
+    ) -> usize {
+        self.record_inflow(encoder, k);
+        let k = if reorder {
+            self.grids[k].encode(&self.passes.grid, encoder);
+            self.reorder_groups.encode(&self.passes.reorder, encoder, k);
+            1 - k
+        } else {
+            k
+        };
         if staggered(&self.params) {
             self.record_staggered_step(encoder, k, filter, prologue);
-            return;
-        }
-        if leapfrog(&self.params) {
+        } else if leapfrog(&self.params) {
             self.record_leapfrog_step(encoder, k, filter, prologue);
-            return;
+        } else {
+            self.record_predictor_corrector_step(encoder, k, filter);
         }
+        1 - k
+    }
+
+    /// The predictor-corrector's step after the inflow (module doc).
+    fn record_predictor_corrector_step(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        k: usize,
+        filter: bool,
+    ) {
         let o = 1 - k;
-        self.record_inflow(encoder, k);
         self.grids[k].encode(&self.passes.grid, encoder);
         self.record_filter(encoder, k, filter);
         {
@@ -334,16 +369,17 @@ impl GpuSolver {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("steps"),
             });
-        // The steps of the batch are clock.steps + i while the clock runs: the filter is
-        // recorded for those `cpu::filter::is_filter_step` picks (the shader checks again on
-        // the GPU's clock, so a step past the target filters nothing).
+        // The steps of the batch are clock.steps + i while the clock runs: the filter and the
+        // reorder are recorded for those `solver::is_filter_step` and `is_reorder_step` pick
+        // (the shaders check again on the GPU's clock, so a step past the target filters
+        // nothing and reorders nothing: its permute copies set k into set o as it is).
         let first = self.clock.steps as u64;
         for i in 0..count {
             let filter = is_filter_step(first + i, &self.params);
             let prologue = leapfrog(&self.params) && !self.rates_ready;
-            self.record_step(&mut encoder, self.current, filter, prologue);
+            let reorder = is_reorder_step(first + i);
+            self.current = self.record_step(&mut encoder, self.current, filter, prologue, reorder);
             self.rates_ready = true;
-            self.current = 1 - self.current;
         }
         self.ctx.queue.submit([encoder.finish()]);
         let clock =

@@ -18,8 +18,8 @@ pub use error::StepError;
 pub use flow::InflowState;
 pub use limits::{check_state, dt_floor, phases, Phases};
 pub use schedule::{
-    force_evaluations, has_pass, is_filter_step, leapfrog, passes, renormalised_delta, staggered,
-    Carried, Stage, PASSES,
+    force_evaluations, has_pass, is_filter_step, is_reorder_step, leapfrog, passes,
+    renormalised_delta, staggered, Carried, Stage, PASSES, REORDER_EVERY,
 };
 
 use crate::output::checkpoint::SolverSnapshot;

@@ -120,6 +120,16 @@ pub enum Stage {
     StaggeredKick,
 }
 
+/// Steps between reorderings of the particles into cell order (both backends, at the start
+/// of the step, after the inflow: `cpu::CpuSolver::step`, `gpu::reorder`).
+pub const REORDER_EVERY: u64 = 50;
+
+/// Whether the step that starts after `steps` completed steps puts the particles in cell
+/// order first.
+pub fn is_reorder_step(steps: u64) -> bool {
+    steps.is_multiple_of(REORDER_EVERY)
+}
+
 /// Whether the step that starts after `steps` completed steps filters first.
 pub fn is_filter_step(steps: u64, p: &Params) -> bool {
     p.filter_every > 0 && steps > 0 && steps.is_multiple_of(p.filter_every as u64)

@@ -5,8 +5,8 @@ use super::GpuSolver;
 use crate::gpu::integrate::Stage;
 
 impl GpuSolver {
-    /// What both one-evaluation steps record first (`cpu::CpuSolver::one_evaluation_start`'s
-    /// twin): the inflow, F^n of set k when `prologue`, the soil filter when `filter`, then
+    /// What both one-evaluation steps record first after the inflow
+    /// (`cpu::CpuSolver::one_evaluation_start`'s twin): F^n of set k when `prologue`, the soil filter when `filter`, then
     /// timestep(k) integrate(`stage`, k -> o) | grid(o).
     fn record_one_evaluation_start(
         &self,
@@ -16,7 +16,6 @@ impl GpuSolver {
         prologue: bool,
         stage: Stage,
     ) {
-        self.record_inflow(encoder, k);
         if prologue {
             self.grids[k].encode(&self.passes.grid, encoder);
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {

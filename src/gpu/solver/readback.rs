@@ -117,15 +117,31 @@ impl GpuSolver {
         Ok(())
     }
 
-    /// New kinds read back: the water the inflow added takes its read-back position as its
-    /// initial one.
-    pub(super) fn update_kinds(&mut self, kind: Vec<u32>) {
-        for (i, &k) in kind.iter().enumerate() {
-            if self.host.kind[i] == KIND_IDLE && k == KIND_WATER {
-                self.host.pos0[i] = self.host.pos[i];
+    /// The particle ids read back (`gpu::reorder` may have moved the particles since the
+    /// last read): the host's kinds and initial positions follow their particles, read by
+    /// id from the host copy as it was. `kind`, when read back, replaces the kinds, and the
+    /// water the inflow added takes its read-back position as its initial one.
+    pub(super) fn update_order_and_kinds(&mut self, id: Vec<u32>, kind: Option<Vec<u32>>) {
+        let h = &mut self.host;
+        if id != h.id {
+            // slot[id] = the particle's slot in the host copy before this read.
+            let mut slot = vec![0usize; h.id.iter().max().map_or(0, |&m| m as usize + 1)];
+            for (i, &d) in h.id.iter().enumerate() {
+                slot[d as usize] = i;
             }
+            let from: Vec<usize> = id.iter().map(|&d| slot[d as usize]).collect();
+            h.pos0 = from.iter().map(|&j| h.pos0[j]).collect();
+            h.kind = from.iter().map(|&j| h.kind[j]).collect();
+            h.id = id;
         }
-        self.host.kind = kind;
+        if let Some(kind) = kind {
+            for (i, &k) in kind.iter().enumerate() {
+                if h.kind[i] == KIND_IDLE && k == KIND_WATER {
+                    h.pos0[i] = h.pos[i];
+                }
+            }
+            h.kind = kind;
+        }
     }
 
     /// A GPU fault (the handlers' or `err`) as a `StepError::Gpu` naming the adapter.
@@ -182,11 +198,14 @@ impl GpuSolver {
             Ok(v) => self.host.residual = v,
             Err(e) => self.fault_check(Some(e))?,
         }
+        let id = self.read_field(|s| &s.id)?;
         // Kinds change only through the inflow/outflow and the erosion law.
-        if self.passes.inflow.is_some() || self.params.erosion_gradient > 0.0 {
-            let kind = self.read_field(|s| &s.kind)?;
-            self.update_kinds(kind);
-        }
+        let kind = if self.passes.inflow.is_some() || self.params.erosion_gradient > 0.0 {
+            Some(self.read_field(|s| &s.kind)?)
+        } else {
+            None
+        };
+        self.update_order_and_kinds(id, kind);
         self.host_fresh = true;
         self.fault_check(None)
     }
@@ -221,6 +240,7 @@ impl GpuSolver {
             q.write_buffer(&set.stress, 0, bytemuck::cast_slice(&state.stress));
             q.write_buffer(&set.kind, 0, bytemuck::cast_slice(&state.kind));
             q.write_buffer(&set.pos0, 0, bytemuck::cast_slice(&state.pos0));
+            q.write_buffer(&set.id, 0, bytemuck::cast_slice(&state.id));
         }
         q.write_buffer(&self.residual, 0, bytemuck::cast_slice(&state.residual));
         self.rates_ready = !carried.is_empty();
