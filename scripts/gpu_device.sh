@@ -11,8 +11,10 @@
 #                                   executable on the first hardware adapter, then
 #                                   `bench --passes` of the flagship at dx = DX (default
 #                                   0.0007 m, about 1.1 million particles) on the GPU and the
-#                                   CPU path, writing logs and the bench JSON to OUT (default
-#                                   target/gpu-device). Planned to end within ten minutes.
+#                                   CPU path, then the flagship at 1 cm with and without the
+#                                   look-ahead (`bench --no-look-ahead`), writing logs and the
+#                                   bench JSON to OUT (default target/gpu-device). Planned to
+#                                   end within ten minutes.
 #
 # Environment for `run`: DX, STEPS (default 50), OUT, WGPU_BACKEND (default vulkan).
 # On a machine without a GPU `run` takes the software adapter (lavapipe) and says so.
@@ -85,6 +87,14 @@ run)
   echo "gpu tests: $fails executable(s) failed"
   timeout 300 "$bin" bench --dx "${DX:-0.0007}" --steps "${STEPS:-50}" \
     --backend gpu,cpu --passes --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
+  # The look-ahead where the host's recording weighs most: the flagship at 1 cm, 300 steps,
+  # with and without it, alternately.
+  for k in 1 2; do
+    for la in "" --no-look-ahead; do
+      timeout 60 "$bin" bench --dx 0.01 --steps 300 --backend gpu $la 2>&1 |
+        grep 'particle-steps/s;' | sed "s/^/${la:-look-ahead} /" | tee -a "$out/look_ahead.txt"
+    done
+  done
   rm -rf "$tmp"
   [ "$fails" -eq 0 ]
   ;;

@@ -1,5 +1,5 @@
 //! Ctrl-C / SIGTERM: the first signal asks the run to stop at the end of the current step
-//! (on the GPU, the current batch of at most `gpu::solver::MAX_BATCH` steps), write a
+//! (on the GPU, the batches in flight: at most two of `gpu::solver::MAX_BATCH` steps), write a
 //! checkpoint and `summary.json` with `status: "interrupted"`, and exit with
 //! `EXIT_INTERRUPTED`; a second signal exits at once (`EXIT_SECOND_SIGNAL`).
 //!

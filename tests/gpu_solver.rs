@@ -21,7 +21,7 @@ use seepsph::physics::{
     KIND_NAMES, KIND_SEDIMENT, KIND_SOIL, KIND_WATER,
 };
 use seepsph::sim;
-use seepsph::solver::grid::Grid;
+use seepsph::solver::grid::{phase_cell_order, Grid};
 use seepsph::solver::{Solver, REORDER_EVERY};
 use seepsph::state::State;
 use std::path::{Path, PathBuf};
@@ -43,10 +43,13 @@ fn setup(name: &str) -> (Params, State, f64) {
     (s.params, s.state, c.resolution.dx)
 }
 
+/// A GPU solver with the reorder on, whatever the adapter (on a software one it is off by
+/// default: `GpuSolver::set_reorder`), so that every comparison here runs it.
 fn gpu_solver(params: Params, state: State) -> GpuSolver {
     match GpuSolver::new(ContextOptions::default(), params, state) {
-        Ok(s) => {
+        Ok(mut s) => {
             eprintln!("adapter: {}", s.ctx.summary);
+            s.set_reorder(true);
             s
         }
         Err(e) => panic!("GPU test needs an adapter: {e}"),
@@ -1002,15 +1005,25 @@ fn gpu_stops_at_a_non_finite_state() {
     );
 }
 
-/// The GPU puts its particles in cell order at the steps the CPU does (`gpu::reorder`): at
-/// the first step into exactly the CPU's order, since both start from the same positions
-/// (the CPU's `cell_order`: idle slots last in index order), from a dam break shuffled with
-/// idle slots among the others and from the flagship with its spare inflow slots; the
+/// The GPU puts its particles in cell order by phase (`gpu::reorder`,
+/// `solver::grid::phase_cell_order`) at the steps the CPU reorders: at the first step into
+/// exactly the phase order of the CPU's grid of the initial state (the idle slots last in
+/// index order), from a dam break shuffled with idle slots among the others and from the
+/// flagship, whose pore water shares the soil's cells, with its spare inflow slots; the
 /// initial positions and kinds follow their particles. Then, at the first multiple of
-/// `REORDER_EVERY` steps at which particles have changed cells, into the cell order of
-/// its own state.
+/// `REORDER_EVERY` steps at which particles have changed cells, into the phase order of its
+/// own state.
 #[test]
-fn gpu_reorders_into_the_cpus_cell_order() {
+fn gpu_reorders_into_the_cell_order_by_phase() {
+    let expected_order = |s: &State, params: &Params| -> Vec<u32> {
+        let mut grid = Grid::default();
+        grid.build_cells(&s.pos, &s.kind, params);
+        let total = *grid.start.last().unwrap() as usize;
+        phase_cell_order(&grid.sorted[..total], &s.kind)
+            .iter()
+            .map(|&o| s.id[o as usize])
+            .collect()
+    };
     for name in ["dam_break.toml", "kodaka2001.toml"] {
         let (mut params, mut init, _) = setup_with(name, true);
         if name == "dam_break.toml" {
@@ -1027,20 +1040,20 @@ fn gpu_reorders_into_the_cpus_cell_order() {
             }
         }
         params.n_particles = init.len() as u32;
-        let mut cpu = CpuSolver::new(params, init.clone());
+        let expected = expected_order(&init, &params);
         let mut gpu = gpu_solver(params, init.clone());
-        cpu.advance(INF, 1).unwrap();
         gpu.advance(INF, 1).unwrap();
-        let (c, g) = (cpu.state().clone(), gpu.state().clone());
-        let idle = c.kind.iter().filter(|&&k| k == KIND_IDLE).count();
-        eprintln!("{name}: {} particles, {idle} idle", c.len());
+        let g = gpu.state().clone();
+        let idle = g.kind.iter().filter(|&&k| k == KIND_IDLE).count();
+        let soil = g.kind.iter().filter(|&&k| k == KIND_SOIL).count();
+        eprintln!("{name}: {} particles, {soil} soil, {idle} idle", g.len());
         assert!(idle > 0, "{name}: no idle slot");
         assert!(
-            c.id != init.id,
-            "{name}: the initial state is already in cell order"
+            expected != init.id,
+            "{name}: the initial state is already in order"
         );
         assert_eq!(
-            first_diff(&g.id, &c.id),
+            first_diff(&g.id, &expected),
             None,
             "{name}: the order after the first step"
         );
@@ -1053,7 +1066,11 @@ fn gpu_reorders_into_the_cpus_cell_order() {
                 "{name}: pos0 of particle {}",
                 g.id[i]
             );
-            assert_eq!(g.kind[i], c.kind[i], "{name}: kind of particle {}", g.id[i]);
+            assert_eq!(
+                g.kind[i], init.kind[j],
+                "{name}: kind of particle {}",
+                g.id[i]
+            );
         }
     }
     let (mut cpu, mut gpu, params, _) = both("dam_break.toml", LEAPFROG);
@@ -1062,13 +1079,7 @@ fn gpu_reorders_into_the_cpus_cell_order() {
     let (s, expected) = loop {
         gpu.advance(INF, steps).unwrap();
         let s = gpu.state().clone();
-        let mut grid = Grid::default();
-        grid.build_cells(&s.pos, &s.kind, &params);
-        let order: Vec<u32> = grid
-            .cell_order()
-            .iter()
-            .map(|&o| s.id[o as usize])
-            .collect();
+        let order = expected_order(&s, &params);
         if order != s.id {
             break (s, order);
         }
@@ -1089,5 +1100,95 @@ fn gpu_reorders_into_the_cpus_cell_order() {
         first_diff(&after.id, &expected),
         None,
         "the order after step {steps}"
+    );
+}
+
+/// The look-ahead (`GpuSolver::set_look_ahead`: the next batch recorded and submitted before
+/// the last one's clock is read back) changes no bit: the dam break (whose particles change
+/// cells, so that a reorder recorded at a wrong step would show) through two output times
+/// some hundreds of steps apart, with and without it, gives the same steps, time, counters
+/// and state; only the run with it submits batches ahead.
+#[test]
+fn look_ahead_changes_no_bit() {
+    let (params, state, _) = setup("dam_break.toml");
+    let mut runs = Vec::new();
+    for on in [true, false] {
+        let mut g = gpu_solver(params, state.clone());
+        g.set_look_ahead(on);
+        g.advance(INF, 10).unwrap();
+        let dt = g.dt_stats().2;
+        let t0 = g.time();
+        for k in [1.0, 2.5] {
+            g.advance(t0 + k * 300.0 * dt, u64::MAX).unwrap();
+        }
+        let b = Solver::batch_stats(&g).unwrap();
+        eprintln!("look-ahead {on}: {} steps, {b:?}", g.steps());
+        assert_eq!(b.ahead > 0, on, "batches submitted ahead: {b:?}");
+        let st = g.state().clone();
+        runs.push((
+            g.steps(),
+            g.time().to_bits(),
+            g.flow(),
+            st,
+            b.steps_recorded,
+        ));
+    }
+    let (a, b) = (&runs[0], &runs[1]);
+    assert_eq!((a.0, a.1, a.2), (b.0, b.1, b.2), "steps, time, counters");
+    // Its guesses renewed from each clock read, the look-ahead records no step past a target.
+    assert_eq!(a.4, b.4, "steps recorded with and without the look-ahead");
+    assert_eq!(first_diff(&a.3.id, &b.3.id), None, "order");
+    assert_eq!(
+        first_diff(&bits2(&a.3.pos), &bits2(&b.3.pos)),
+        None,
+        "positions"
+    );
+    assert_eq!(
+        first_diff(&bits2(&a.3.vel), &bits2(&b.3.vel)),
+        None,
+        "velocities"
+    );
+    let rho = |s: &State| s.rho.iter().map(|r| r.to_bits()).collect::<Vec<_>>();
+    assert_eq!(first_diff(&rho(&a.3), &rho(&b.3)), None, "densities");
+    let stress = |s: &State| {
+        s.stress
+            .iter()
+            .map(|r| r.map(f32::to_bits))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(first_diff(&stress(&a.3), &stress(&b.3)), None, "stresses");
+}
+
+/// A run with the reorder on resumes from a snapshot bit for bit: the particles' order, ids
+/// and carried rates are in the snapshot, and the restored solver reorders at the same steps.
+#[test]
+fn resume_with_the_reorder_is_bit_identical() {
+    let (params, state, _) = setup("dam_break.toml");
+    let mut a = gpu_solver(params, state.clone());
+    a.advance(INF, 70).unwrap();
+    let snap = a.snapshot();
+    a.advance(INF, 170).unwrap();
+    let mut b = gpu_solver(params, state);
+    b.restore(&snap).unwrap();
+    b.advance(INF, 170).unwrap();
+    let (sa, sb) = (a.state().clone(), b.state().clone());
+    assert_eq!(
+        (a.steps(), a.time().to_bits()),
+        (b.steps(), b.time().to_bits())
+    );
+    assert!(
+        sa.id != snap.state.id,
+        "no reorder between the snapshot and the end"
+    );
+    assert_eq!(first_diff(&sa.id, &sb.id), None, "order");
+    assert_eq!(
+        first_diff(&bits2(&sa.pos), &bits2(&sb.pos)),
+        None,
+        "positions"
+    );
+    assert_eq!(
+        first_diff(&bits2(&sa.vel), &bits2(&sb.vel)),
+        None,
+        "velocities"
     );
 }

@@ -222,7 +222,7 @@ fn gpu_adds_and_removes_the_same_particles_as_the_cpu() {
         (fg.spawned, fg.removed, fg.next_free)
     );
     let a = cpu.state.by_id();
-    let b = gpu.state().clone();
+    let b = gpu.state().by_id();
     assert_eq!(a.kind, b.kind, "kinds by particle id");
     let scale = 0.2f32;
     let mut worst = 0.0f32;

@@ -32,12 +32,28 @@ pub struct PassCost {
     pub cached_bytes: f64,
 }
 
+/// The reorder into cell order (`gpu::reorder`), every `solver::REORDER_EVERY` steps: its
+/// own grid build, the idle flags and their scan, the order, 13 permutes and 8 copies back.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReorderCost {
+    pub every_steps: u64,
+    pub dispatches_per_reorder: u32,
+    pub clears_per_reorder: u32,
+    pub copies_per_reorder: u32,
+    /// Bytes per particle and reorder, and per particle-step amortised over `every_steps`
+    /// (a streaming pass: both bounds alike; in the step's totals).
+    pub bytes_per_reorder: f64,
+    pub bytes_per_particle_step: f64,
+}
+
 /// The model of a case at one resolution.
 #[derive(Debug, Clone, Serialize)]
 pub struct Cost {
     pub census: Census,
     pub passes: Vec<PassCost>,
-    /// Totals per step (the inflow's dispatches included when it is active).
+    pub reorder: ReorderCost,
+    /// Totals per step (the inflow's dispatches included when it is active; the reorder's
+    /// bytes amortised, its dispatches not: fewer than one per step).
     pub dispatches_per_step: u32,
     pub clears_per_step: u32,
     pub streamed_bytes: f64,
@@ -64,6 +80,12 @@ const DRAG_NB: [[f64; 4]; 2] = [[0.0, 32.0, 0.0, 32.0], [48.0, 0.0, 0.0, 0.0]];
 /// kind, index; `gpu::grid::GpuGrid::cand`).
 const ROW_B: f64 = 8.0;
 const CANDIDATE_B: f64 = 16.0;
+/// Per particle and reorder after its grid build (shaders/reorder.wgsl): the idle flags
+/// (kind, flag), their scan (about 16), the order (kind, sorted, rank, order), the permutes
+/// (the order's 4 plus the field read and written: set fields of 8, 16, 8, 4, 16 bytes;
+/// shared ones of 4, 8, 4, 16, 8, 8, 16, 16) and the shared ones' copies back.
+const REORDER_B: f64 =
+    8.0 + 16.0 + 16.0 + (5.0 * 4.0 + 2.0 * 52.0) + (8.0 * 4.0 + 2.0 * 80.0) + 2.0 * 80.0;
 
 /// Levels of the grid's multi-level scan of cells + 1 entries (256 per workgroup).
 fn scan_levels(cells: usize) -> u32 {
@@ -189,8 +211,20 @@ pub fn model(c: &Census, p: &Params) -> Cost {
     };
     let dispatches = out.iter().map(|q| q.dispatches_per_step).sum::<u32>() + inflow;
     let clears = out.iter().map(|q| q.clears_per_step).sum::<u32>();
-    let streamed: f64 = out.iter().map(|q| q.streamed_bytes).sum();
-    let cached: f64 = out.iter().map(|q| q.cached_bytes).sum();
+    let ([grid_own, _], grid_d, grid_k) = call("grid");
+    let every = crate::solver::REORDER_EVERY;
+    let per_reorder = grid_own / n + REORDER_B;
+    let reorder = ReorderCost {
+        every_steps: every,
+        dispatches_per_reorder: grid_d + 1 + (2 * scan_levels(c.particles) - 1) + 1 + 13,
+        clears_per_reorder: grid_k,
+        copies_per_reorder: 8,
+        bytes_per_reorder: per_reorder,
+        bytes_per_particle_step: per_reorder / every as f64,
+    };
+    let streamed =
+        out.iter().map(|q| q.streamed_bytes).sum::<f64>() + reorder.bytes_per_particle_step;
+    let cached = out.iter().map(|q| q.cached_bytes).sum::<f64>() + reorder.bytes_per_particle_step;
     let rate = |b: f64| {
         let t = b * PROJECT_PARTICLES / PROJECT_BANDWIDTH
             + (dispatches + clears) as f64 * PROJECT_DISPATCH_S;
@@ -199,6 +233,7 @@ pub fn model(c: &Census, p: &Params) -> Cost {
     Cost {
         census: *c,
         passes: out,
+        reorder,
         dispatches_per_step: dispatches,
         clears_per_step: clears,
         streamed_bytes: streamed,
@@ -235,6 +270,16 @@ pub fn cost_table(dx: f64, c: &Cost) -> String {
             q.cached_bytes
         );
     }
+    let r = &c.reorder;
+    out += &format!(
+        "{:<20} {:>10} {:>10} {:>7} {:>14.0} {:>14.0}\n",
+        format!("reorder (1/{})", r.every_steps),
+        "",
+        "",
+        "",
+        r.bytes_per_particle_step,
+        r.bytes_per_particle_step
+    );
     out += &format!(
         "{:<20} {:>10} {:>10} {:>7} {:>14.0} {:>14.0}\n",
         "step", "", c.dispatches_per_step, c.clears_per_step, c.streamed_bytes, c.cached_bytes
@@ -247,6 +292,15 @@ pub fn cost_table(dx: f64, c: &Cost) -> String {
         PROJECT_DISPATCH_S * 1e6,
         c.projected[0],
         c.projected[1]
+    );
+    out += &format!(
+        "the reorder into cell order every {} steps: {} dispatches, {} clears, {} copies and \
+         {:.0} bytes per particle\n",
+        r.every_steps,
+        r.dispatches_per_reorder,
+        r.clears_per_reorder,
+        r.copies_per_reorder,
+        r.bytes_per_reorder
     );
     out
 }
@@ -311,7 +365,15 @@ mod tests {
             calls * 240.0
         );
         let total: f64 = m.passes.iter().map(|q| q.streamed_bytes).sum();
-        assert_eq!(m.streamed_bytes, total);
+        assert_eq!(m.streamed_bytes, total + m.reorder.bytes_per_particle_step);
+        // The reorder: its grid build's bytes and 516 per particle, over 50 steps.
+        let grid = m.passes.iter().find(|q| q.pass == "grid").unwrap();
+        let grid_per_call = grid.cached_bytes / grid.calls_per_step as f64;
+        assert_eq!(m.reorder.bytes_per_reorder, grid_per_call + 516.0);
+        assert_eq!(
+            m.reorder.bytes_per_particle_step,
+            (grid_per_call + 516.0) / 50.0
+        );
         assert!(m.projected[1] > m.projected[0] && m.projected[0] > 0.0);
     }
 }

@@ -30,6 +30,17 @@ pub struct BenchResult {
     /// The GPU cost model of the case at this dx (`--passes`), the same for every backend.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<cost::Cost>,
+    /// GPU only: the host's time recording the timed steps, per step [us] (what a hardware
+    /// GPU would wait for each batch without the look-ahead), and the share of the
+    /// timed batches submitted before the previous one was read back (0 with
+    /// `--no-look-ahead`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub host_record_us_per_step: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub batches_ahead_share: Option<f64>,
+    /// GPU only: whether the particles were put in cell order by phase (`--reorder`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_reorder: Option<bool>,
 }
 
 /// One pass of a step timed alone on the state the timed steps left.
@@ -91,11 +102,17 @@ pub fn measure(
     solver.advance(f64::INFINITY, WARMUP_STEPS)?;
     let _ = solver.state(); // drain queued work before the clock starts
     let start = solver.steps();
+    let b0 = solver.batch_stats();
     let t0 = Instant::now();
     solver.advance(f64::INFINITY, start + steps)?;
     let _ = solver.state(); // and wait for all of it
     let wall_s = t0.elapsed().as_secs_f64();
     let done = solver.steps() - start;
+    let batches = b0.zip(solver.batch_stats()).map(|(a, b)| {
+        let record = (b.record_s - a.record_s) / done.max(1) as f64 * 1e6;
+        let ahead = (b.ahead - a.ahead) as f64 / (b.batches - a.batches).max(1) as f64;
+        (record, ahead)
+    });
     let a = solver.adapter();
     Ok(BenchResult {
         backend: solver.backend().to_string(),
@@ -122,6 +139,9 @@ pub fn measure(
         .into(),
         passes: Vec::new(),
         cost: None,
+        host_record_us_per_step: batches.map(|b| b.0),
+        batches_ahead_share: batches.map(|b| b.1),
+        gpu_reorder: solver.reorders(),
     })
 }
 
@@ -292,6 +312,9 @@ mod tests {
             drag: String::new(),
             passes: Vec::new(),
             cost: None,
+            host_record_us_per_step: None,
+            batches_ahead_share: None,
+            gpu_reorder: None,
         }
     }
 

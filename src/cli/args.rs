@@ -95,6 +95,22 @@ pub struct BenchArgs {
     /// Also write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// GPU: record each batch of steps only after the previous one's clock is read back
+    /// (as before 2026-12-25), to measure what the look-ahead gains.
+    #[arg(long)]
+    pub no_look_ahead: bool,
+    /// GPU: put the particles in cell order by phase every 50 steps: auto (on for a
+    /// hardware adapter, off for a software one), on, off.
+    #[arg(long, value_enum, default_value_t = Reorder::Auto)]
+    pub reorder: Reorder,
+}
+
+/// `bench --reorder`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Reorder {
+    Auto,
+    On,
+    Off,
 }
 
 /// `seepsph run`; after `--resume`, the options stored in the run's checkpoint.

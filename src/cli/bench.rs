@@ -70,6 +70,12 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
+            solver.set_look_ahead(!a.no_look_ahead);
+            match a.reorder {
+                super::args::Reorder::Auto => {}
+                super::args::Reorder::On => solver.set_reorder(true),
+                super::args::Reorder::Off => solver.set_reorder(false),
+            }
             let measured = seepsph::bench::measure(solver.as_mut(), &params, dx, n, steps)
                 .and_then(|mut r| {
                     if passes {
@@ -86,8 +92,20 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 });
             match measured {
                 Ok(r) => {
+                    let host =
+                        match (r.host_record_us_per_step, r.batches_ahead_share) {
+                            (Some(us), Some(ahead)) => {
+                                format!(
+                            "; reorder {}; the host recorded {us:.1} us per step, {:.0} % of \
+                             the batches ahead",
+                            if r.gpu_reorder == Some(true) { "on" } else { "off" },
+                            ahead * 100.0
+                        )
+                            }
+                            _ => String::new(),
+                        };
                     eprintln!(
-                        "{} dx = {dx}: {:.4e} particle-steps/s",
+                        "{} dx = {dx}: {:.4e} particle-steps/s{host}",
                         r.backend, r.particle_steps_per_s
                     );
                     results.push(r)

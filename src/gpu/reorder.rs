@@ -1,12 +1,13 @@
-//! The particles put in cell order on the GPU (shaders/reorder.wgsl), the twin of the CPU
-//! path's reorder (`cpu::grid::Grid::cell_order`, then `State::permute` and
-//! `cpu::Rates::permute`, in `cpu::CpuSolver::step`): at the start of every
-//! `solver::REORDER_EVERY`-th step, after the inflow, on the grid of set k. Every field of
-//! set k goes permuted into set o = 1 - k, which then holds y^n; the fields both sets share
-//! (kind, pos0, id), the compensated sums' residual and the rates the leapfrog carries go
-//! through one scratch buffer and are copied back in place. Both backends reorder at the
-//! same steps into the same order (up to the cells of particles within rounding of a cell
-//! edge), so a neighbour is read from next to its particle, as DualSPHysics does every step.
+//! The particles put in cell order by phase on the GPU (shaders/reorder.wgsl): at the start of
+//! every `solver::REORDER_EVERY`-th step, after the inflow, on the grid of set k, as the CPU
+//! path reorders (`cpu::CpuSolver::step`), into `solver::grid::phase_cell_order`: the cell
+//! order stably partitioned into water, soil phase and walls, so that each SIMD group of a
+//! gather runs one phase's branch (DualSPHysics likewise keeps boundaries and fluid apart in
+//! its cell order). Every field of set k goes permuted into set o = 1 - k, which then holds
+//! y^n; the fields both sets share (kind, pos0, id), the compensated sums' residual and the
+//! rates the leapfrog carries go through one scratch buffer and are copied back in place.
+//! The CPU keeps the plain cell order (`cpu::grid::Grid::cell_order`): its loops run one
+//! particle at a time, and its results stay what they were.
 
 use super::buffers::{GpuParticles, GpuRates};
 use super::grid::{params_uniform_size, GpuGrid};
@@ -22,13 +23,13 @@ use crate::solver::REORDER_EVERY;
 const PERMUTE_BINDINGS: [(u32, u32); 3] = [(9, 10), (11, 12), (13, 14)];
 const PERMUTE_ENTRIES: [&str; 3] = ["permute_1", "permute_2", "permute_4"];
 
-/// The pipelines of the three steps (idle flags, cell order, permute per element width).
+/// The pipelines of the three steps (class flags, cell order, permute per element width).
 pub struct Reorder {
     pub wg: u32,
     flags: (wgpu::BindGroupLayout, wgpu::ComputePipeline),
     order: (wgpu::BindGroupLayout, wgpu::ComputePipeline),
     permute: [(wgpu::BindGroupLayout, wgpu::ComputePipeline); 3],
-    /// The idle slots' ranks (`gpu::scan`, its default block length).
+    /// The ranks within each class (`gpu::scan`, its default block length).
     scan: Scan,
 }
 
@@ -48,8 +49,16 @@ impl Reorder {
         let flags = compute_pipeline(
             device,
             &module,
-            "idle_flags",
-            &[params, storage_entry(2, true), storage_entry(3, false)],
+            "class_flags",
+            &[
+                params,
+                storage_entry(2, true),
+                storage_entry(3, false),
+                storage_entry(4, true),
+                storage_entry(5, true),
+                storage_entry(15, false),
+                storage_entry(16, false),
+            ],
         );
         let order = compute_pipeline(
             device,
@@ -63,6 +72,8 @@ impl Reorder {
                 storage_entry(5, true),
                 storage_entry(6, true),
                 storage_entry(7, false),
+                storage_entry(17, true),
+                storage_entry(18, true),
             ],
         );
         let permute = [0, 1, 2].map(|w| {
@@ -100,8 +111,10 @@ struct FieldPermute {
 /// The buffers and bind groups of a solver's two sets, built once.
 pub struct ReorderGroups {
     n: u32,
-    scan_plan: ScanPlan,
-    flags: wgpu::BindGroup,
+    /// The scans of the idle, water and soil-phase flags.
+    scan_plans: [ScanPlan; 3],
+    /// [k]: the flags from set k's grid.
+    flags: [wgpu::BindGroup; 2],
     /// [k]: the order from set k's grid.
     order: [wgpu::BindGroup; 2],
     /// [k]: set k's own fields into set 1 - k.
@@ -123,19 +136,35 @@ impl ReorderGroups {
     ) -> ReorderGroups {
         let n = sets[0].n;
         let params = &sets[0].params;
-        let idle_flag = storage_buffer(device, "idle_flag", n as u64 * 4);
-        let idle_before = storage_buffer(device, "idle_before", (n as u64 + 1) * 4);
+        let flag = |label| storage_buffer(device, label, n as u64 * 4);
+        let [idle_flag, water_flag, soil_flag] = ["idle_flag", "water_flag", "soil_flag"].map(flag);
+        let rank = |label| storage_buffer(device, label, (n as u64 + 1) * 4);
+        let [idle_before, water_before, soil_before] =
+            ["idle_before", "water_before", "soil_before"].map(rank);
         let order = storage_buffer(device, "order", n as u64 * 4);
         let scratch = storage_buffer(device, "reorder scratch", n as u64 * 16);
-        let scan_plan = reorder
-            .scan
-            .plan(device, &idle_flag, n, &idle_before, n + 1);
-        let flags = bind_group(
-            device,
-            "idle_flags",
-            &reorder.flags.0,
-            &[(0, params), (2, &sets[0].kind), (3, &idle_flag)],
-        );
+        let scan_plans = [
+            (&idle_flag, &idle_before),
+            (&water_flag, &water_before),
+            (&soil_flag, &soil_before),
+        ]
+        .map(|(f, b)| reorder.scan.plan(device, f, n, b, n + 1));
+        let flags = [0, 1].map(|k| {
+            bind_group(
+                device,
+                "class_flags",
+                &reorder.flags.0,
+                &[
+                    (0, params),
+                    (2, &sets[k].kind),
+                    (3, &idle_flag),
+                    (4, &grids[k].start),
+                    (5, &grids[k].sorted),
+                    (15, &water_flag),
+                    (16, &soil_flag),
+                ],
+            )
+        });
         let order_groups = [0, 1].map(|k| {
             bind_group(
                 device,
@@ -149,6 +178,8 @@ impl ReorderGroups {
                     (5, &grids[k].sorted),
                     (6, &idle_before),
                     (7, &order),
+                    (17, &water_before),
+                    (18, &soil_before),
                 ],
             )
         });
@@ -193,7 +224,7 @@ impl ReorderGroups {
         .into();
         ReorderGroups {
             n,
-            scan_plan,
+            scan_plans,
             flags,
             order: order_groups,
             own,
@@ -216,8 +247,10 @@ impl ReorderGroups {
                 label: Some("reorder"),
                 timestamp_writes: None,
             });
-            dispatch(&mut pass, &reorder.flags.1, &self.flags);
-            reorder.scan.encode(&mut pass, &self.scan_plan);
+            dispatch(&mut pass, &reorder.flags.1, &self.flags[k]);
+            for plan in &self.scan_plans {
+                reorder.scan.encode(&mut pass, plan);
+            }
             dispatch(&mut pass, &reorder.order.1, &self.order[k]);
             for f in &self.own[k] {
                 dispatch(&mut pass, &reorder.permute[f.width].1, &f.group);

@@ -28,6 +28,7 @@
 //! o; the host reads the particle ids back with the state. The two sets share one kind
 //! buffer: only the inflow pass changes kinds, at the start of a step.
 
+mod batch;
 mod driver;
 mod groups;
 mod leapfrog;
@@ -51,10 +52,7 @@ use super::timestep::{Clock, TimeStep};
 use super::util::{storage_init, Readback};
 use crate::physics::{Params, DRAG_IMPLICIT};
 use crate::solver::InflowState;
-use crate::solver::{
-    flow, has_pass, is_filter_step, is_reorder_step, leapfrog, phases, renormalised_delta,
-    staggered, StepError,
-};
+use crate::solver::{flow, has_pass, leapfrog, phases, renormalised_delta, staggered};
 use crate::state::State;
 use groups::RateGroups;
 
@@ -111,6 +109,16 @@ pub struct GpuSolver {
     /// The f64 landing time last asked for.
     target: f64,
     readback: Readback,
+    /// The clock and counters of the batches in flight (`batch`), and the slot the next
+    /// batch takes.
+    staging: [wgpu::Buffer; 2],
+    next_slot: usize,
+    /// Record the next batch before waiting for the last (`batch::set_look_ahead`).
+    look_ahead: bool,
+    /// Put the particles in cell order by phase every `REORDER_EVERY` steps
+    /// (`gpu::reorder`, `batch::set_reorder`): on hardware adapters, off on software ones.
+    reorder_on: bool,
+    batch_stats: crate::solver::BatchStats,
     /// Host copy of the state; `id` and `pos0` never change on the GPU (a particle the
     /// inflow adds gets its read-back position as `pos0`).
     host: State,
@@ -234,6 +242,11 @@ impl GpuSolver {
             clock,
             target: 0.0,
             readback,
+            staging: batch::staging_buffers(&ctx.device),
+            next_slot: 0,
+            look_ahead: true,
+            reorder_on: ctx.summary.device_type != "Cpu",
+            batch_stats: Default::default(),
             host: state,
             host_fresh: true,
             ctx,
@@ -358,50 +371,5 @@ impl GpuSolver {
         self.passes
             .integrate
             .encode(&mut pass, self.integrate_group(k, Stage::Corrector), self.n);
-    }
-
-    /// Record and submit `count` steps (the clock stops them at its target), then read the
-    /// clock back. A lost device, an out-of-memory or a validation error is returned.
-    fn run_batch(&mut self, count: u64) -> Result<(), StepError> {
-        let mut encoder = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("steps"),
-            });
-        // The steps of the batch are clock.steps + i while the clock runs: the filter and the
-        // reorder are recorded for those `solver::is_filter_step` and `is_reorder_step` pick
-        // (the shaders check again on the GPU's clock, so a step past the target filters
-        // nothing and reorders nothing: its permute copies set k into set o as it is).
-        let first = self.clock.steps as u64;
-        for i in 0..count {
-            let filter = is_filter_step(first + i, &self.params);
-            let prologue = leapfrog(&self.params) && !self.rates_ready;
-            let reorder = is_reorder_step(first + i);
-            self.current = self.record_step(&mut encoder, self.current, filter, prologue, reorder);
-            self.rates_ready = true;
-        }
-        self.ctx.queue.submit([encoder.finish()]);
-        let clock =
-            self.readback
-                .try_read::<Clock>(&self.ctx.device, &self.ctx.queue, &self.clock_buf, 1);
-        self.host_fresh = false;
-        self.fault_check(clock.as_ref().err().cloned())?;
-        if let Ok(c) = clock {
-            self.clock = c[0];
-        }
-        if let Some(f) = &self.passes.inflow {
-            let flow = self.readback.try_read::<InflowState>(
-                &self.ctx.device,
-                &self.ctx.queue,
-                &f.state,
-                1,
-            );
-            self.fault_check(flow.as_ref().err().cloned())?;
-            if let Ok(v) = flow {
-                self.flow = v[0];
-            }
-        }
-        Ok(())
     }
 }

@@ -12,6 +12,33 @@ pub const CELL_REACH: i32 = 1;
 /// `cell_of` of an idle particle: in no cell, so no gather sees it.
 pub const NO_CELL: u32 = u32::MAX;
 
+/// The GPU reorder's phase classes (`gpu::reorder`, `order_class` in shaders/reorder.wgsl): 0
+/// water, 1 the soil phase (soil, sediment), 2 walls, pile and held soil.
+pub fn order_class(kind: u32) -> u32 {
+    use crate::physics::{KIND_SEDIMENT, KIND_SOIL, KIND_WATER};
+    match kind {
+        KIND_WATER => 0,
+        KIND_SOIL | KIND_SEDIMENT => 1,
+        _ => 2,
+    }
+}
+
+/// The GPU path's particle order (`gpu::reorder`): `in_cells` (the particles in a cell, in
+/// cell order, ascending index inside a cell: a grid's `sorted[..total]`) stably
+/// partitioned by `order_class`, then the idle slots (kind `KIND_IDLE`) in index order.
+pub fn phase_cell_order(in_cells: &[u32], kind: &[u32]) -> Vec<u32> {
+    let mut order = Vec::with_capacity(kind.len());
+    for class in 0..3 {
+        order.extend(
+            in_cells
+                .iter()
+                .filter(|&&i| order_class(kind[i as usize]) == class),
+        );
+    }
+    order.extend((0..kind.len() as u32).filter(|&i| kind[i as usize] == crate::physics::KIND_IDLE));
+    order
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct Grid {
     /// Linear cell index of every particle (`NO_CELL` for idle ones).

@@ -26,6 +26,19 @@ use crate::output::checkpoint::SolverSnapshot;
 use crate::output::Adapter;
 use crate::state::State;
 
+/// The GPU's batches of steps so far (`gpu::solver`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BatchStats {
+    /// Batches submitted, and of them those submitted before the previous one was read
+    /// back (the look-ahead).
+    pub batches: u64,
+    pub ahead: u64,
+    /// Steps recorded, those past a target (dt = 0 no-ops) included.
+    pub steps_recorded: u64,
+    /// Host seconds spent recording them (the submit not included).
+    pub record_s: f64,
+}
+
 /// What a backend offers the run loop.
 pub trait Solver {
     /// Step until the clock reaches `target` exactly (the last step is shortened to land
@@ -55,6 +68,18 @@ pub trait Solver {
     }
     fn backend(&self) -> &'static str;
     fn adapter(&self) -> Adapter;
+    /// The GPU's batches of steps so far; None on the CPU.
+    fn batch_stats(&self) -> Option<BatchStats> {
+        None
+    }
+    /// The GPU's look-ahead (`gpu::solver::GpuSolver::set_look_ahead`); the CPU has none.
+    fn set_look_ahead(&mut self, _on: bool) {}
+    /// The GPU's reorder into cell order by phase (`gpu::solver::GpuSolver::set_reorder`;
+    /// the CPU always reorders into cell order), and whether it is on (None on the CPU).
+    fn set_reorder(&mut self, _on: bool) {}
+    fn reorders(&self) -> Option<bool> {
+        None
+    }
     /// Mean wall time [s] of each pass of a step (`PASSES`, in order), each run alone
     /// `reps` times on the current state. It may overwrite the rates, the predictor's output
     /// and the GPU's clock: `bench::pass_times` restores a snapshot after it.
