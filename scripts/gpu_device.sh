@@ -12,7 +12,8 @@
 #                                   `bench --passes` of the flagship at dx = DX (default
 #                                   0.0007 m, about 1.1 million particles) on the GPU and the
 #                                   CPU path, then the flagship at 1 cm with and without the
-#                                   look-ahead (`bench --no-look-ahead`), writing logs and the
+#                                   look-ahead (`bench --no-look-ahead`) and at 2.5 mm with
+#                                   and without the reorder (`--reorder`), writing logs and the
 #                                   bench JSON to OUT (default target/gpu-device). Planned to
 #                                   end within ten minutes.
 #
@@ -87,12 +88,17 @@ run)
   echo "gpu tests: $fails executable(s) failed"
   timeout 300 "$bin" bench --dx "${DX:-0.0007}" --steps "${STEPS:-50}" \
     --backend gpu,cpu --passes --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
-  # The look-ahead where the host's recording weighs most: the flagship at 1 cm, 300 steps,
-  # with and without it, alternately.
+  # The look-ahead where the host's recording weighs most (the flagship at 1 cm, 300 steps)
+  # and the reorder by phase (the flagship at 2.5 mm, 89k particles, 200 steps), each with
+  # and without, alternately.
   for k in 1 2; do
-    for la in "" --no-look-ahead; do
-      timeout 60 "$bin" bench --dx 0.01 --steps 300 --backend gpu $la 2>&1 |
-        grep 'particle-steps/s;' | sed "s/^/${la:-look-ahead} /" | tee -a "$out/look_ahead.txt"
+    for x in "" --no-look-ahead; do
+      timeout 60 "$bin" bench --dx 0.01 --steps 300 --backend gpu $x 2>&1 |
+        grep 'particle-steps/s;' | sed "s/^/[${x:-look-ahead}] /" | tee -a "$out/look_ahead.txt"
+    done
+    for x in on off; do
+      timeout 90 "$bin" bench --dx 0.0025 --steps 200 --backend gpu --reorder $x 2>&1 |
+        grep 'particle-steps/s;' | sed "s/^/[reorder $x] /" | tee -a "$out/reorder.txt"
     done
   done
   rm -rf "$tmp"

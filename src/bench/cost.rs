@@ -33,7 +33,8 @@ pub struct PassCost {
 }
 
 /// The reorder into cell order (`gpu::reorder`), every `solver::REORDER_EVERY` steps: its
-/// own grid build, the idle flags and their scan, the order, 13 permutes and 8 copies back.
+/// own grid build, the class flags and their three scans, the order, 13 permutes and 8
+/// copies back.
 #[derive(Debug, Clone, Serialize)]
 pub struct ReorderCost {
     pub every_steps: u64,
@@ -80,12 +81,13 @@ const DRAG_NB: [[f64; 4]; 2] = [[0.0, 32.0, 0.0, 32.0], [48.0, 0.0, 0.0, 0.0]];
 /// kind, index; `gpu::grid::GpuGrid::cand`).
 const ROW_B: f64 = 8.0;
 const CANDIDATE_B: f64 = 16.0;
-/// Per particle and reorder after its grid build (shaders/reorder.wgsl): the idle flags
-/// (kind, flag), their scan (about 16), the order (kind, sorted, rank, order), the permutes
-/// (the order's 4 plus the field read and written: set fields of 8, 16, 8, 4, 16 bytes;
-/// shared ones of 4, 8, 4, 16, 8, 8, 16, 16) and the shared ones' copies back.
+/// Per particle and reorder after its grid build (shaders/reorder.wgsl): the class flags
+/// (kind, sorted, the slot's kind, three flags written: 24), their three scans (about 16
+/// each), the order (sorted, kind, three ranks, order written: 28), the permutes (the
+/// order's 4 plus the field read and written: set fields of 8, 16, 8, 4, 16 bytes; shared
+/// ones of 4, 8, 4, 16, 8, 8, 16, 16) and the shared ones' copies back.
 const REORDER_B: f64 =
-    8.0 + 16.0 + 16.0 + (5.0 * 4.0 + 2.0 * 52.0) + (8.0 * 4.0 + 2.0 * 80.0) + 2.0 * 80.0;
+    24.0 + 3.0 * 16.0 + 28.0 + (5.0 * 4.0 + 2.0 * 52.0) + (8.0 * 4.0 + 2.0 * 80.0) + 2.0 * 80.0;
 
 /// Levels of the grid's multi-level scan of cells + 1 entries (256 per workgroup).
 fn scan_levels(cells: usize) -> u32 {
@@ -216,7 +218,7 @@ pub fn model(c: &Census, p: &Params) -> Cost {
     let per_reorder = grid_own / n + REORDER_B;
     let reorder = ReorderCost {
         every_steps: every,
-        dispatches_per_reorder: grid_d + 1 + (2 * scan_levels(c.particles) - 1) + 1 + 13,
+        dispatches_per_reorder: grid_d + 1 + 3 * (2 * scan_levels(c.particles) - 1) + 1 + 13,
         clears_per_reorder: grid_k,
         copies_per_reorder: 8,
         bytes_per_reorder: per_reorder,
@@ -366,13 +368,13 @@ mod tests {
         );
         let total: f64 = m.passes.iter().map(|q| q.streamed_bytes).sum();
         assert_eq!(m.streamed_bytes, total + m.reorder.bytes_per_particle_step);
-        // The reorder: its grid build's bytes and 516 per particle, over 50 steps.
+        // The reorder: its grid build's bytes and 576 per particle, over 50 steps.
         let grid = m.passes.iter().find(|q| q.pass == "grid").unwrap();
         let grid_per_call = grid.cached_bytes / grid.calls_per_step as f64;
-        assert_eq!(m.reorder.bytes_per_reorder, grid_per_call + 516.0);
+        assert_eq!(m.reorder.bytes_per_reorder, grid_per_call + 576.0);
         assert_eq!(
             m.reorder.bytes_per_particle_step,
-            (grid_per_call + 516.0) / 50.0
+            (grid_per_call + 576.0) / 50.0
         );
         assert!(m.projected[1] > m.projected[0] && m.projected[0] > 0.0);
     }

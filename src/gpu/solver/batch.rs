@@ -152,9 +152,10 @@ impl GpuSolver {
 
     /// Put the particles in cell order by phase every `solver::REORDER_EVERY` steps
     /// (`gpu::reorder`). The default is on for a hardware adapter and off for a software
-    /// one (lavapipe, llvmpipe), where it measured slower on the flagship: 0.65–0.9 × at
-    /// dx = 5 mm (docs/performance.md), because lavapipe splits a dispatch into one block of
-    /// workgroups per thread, and the water's gathers then fall to one thread.
+    /// one (lavapipe, llvmpipe): there it gains nothing measurable and slows the water's
+    /// transport pass 1.6–2.9 × (lavapipe hands each thread one block of a dispatch, and the
+    /// water, in one block, falls to one thread; docs/performance.md), and off it leaves the
+    /// software adapter's results as they were.
     pub fn set_reorder(&mut self, on: bool) {
         self.reorder_on = on;
     }
