@@ -1192,3 +1192,30 @@ fn resume_with_the_reorder_is_bit_identical() {
         "velocities"
     );
 }
+
+/// Output times a few steps apart: each batch is sized from the dt of a step that was not
+/// shortened to land, so hardly any step is recorded past a target (each such step is a
+/// dt = 0 no-op that still costs its dispatches). Sized from the landing step's dt, every
+/// batch after a landing would record MAX_BATCH steps.
+#[test]
+fn close_output_times_record_few_steps_past_them() {
+    let (params, state, _) = setup("dam_break.toml");
+    for on in [true, false] {
+        let mut g = gpu_solver(params, state.clone());
+        g.set_look_ahead(on);
+        g.advance(INF, 10).unwrap();
+        let (dt, t0, s0) = (g.dt_stats().2, g.time(), g.steps());
+        let r0 = Solver::batch_stats(&g).unwrap().steps_recorded;
+        for k in 1..=20 {
+            g.advance(t0 + k as f64 * 6.0 * dt, u64::MAX).unwrap();
+        }
+        let taken = g.steps() - s0;
+        let recorded = Solver::batch_stats(&g).unwrap().steps_recorded - r0;
+        eprintln!("look-ahead {on}: {taken} steps taken, {recorded} recorded");
+        assert!(taken >= 100, "{taken} steps");
+        assert!(
+            recorded <= taken + taken / 4,
+            "{recorded} steps recorded for {taken} taken"
+        );
+    }
+}

@@ -119,6 +119,10 @@ pub struct GpuSolver {
     /// (`gpu::reorder`, `batch::set_reorder`): on hardware adapters, off on software ones.
     reorder_on: bool,
     batch_stats: crate::solver::BatchStats,
+    /// The dt of the last batch that ended short of its target (0 before one): the steps a
+    /// target needs are guessed from it, not from a step shortened to land on an output
+    /// time (`driver::steps_needed`).
+    dt_guess: f32,
     /// Host copy of the state; `id` and `pos0` never change on the GPU (a particle the
     /// inflow adds gets its read-back position as `pos0`).
     host: State,
@@ -247,6 +251,7 @@ impl GpuSolver {
             look_ahead: true,
             reorder_on: ctx.summary.device_type != "Cpu",
             batch_stats: Default::default(),
+            dt_guess: 0.0,
             host: state,
             host_fresh: true,
             ctx,

@@ -133,6 +133,12 @@ impl GpuSolver {
         match view {
             Ok((clock, flow)) => {
                 self.clock = clock;
+                // Short of its target the batch's last step was not shortened to land: its dt
+                // is the one to guess the next batches' lengths from.
+                // (`self.target`, the f64 one: the clock's pair of an unbounded target is NaN.)
+                if clock.dt_last > 0.0 && clock.time() < self.target {
+                    self.dt_guess = clock.dt_last;
+                }
                 if self.passes.inflow.is_some() {
                     self.flow = flow;
                 }

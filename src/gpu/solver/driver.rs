@@ -183,10 +183,16 @@ impl Solver for GpuSolver {
 }
 
 impl GpuSolver {
-    /// Steps to reach `target` at the last dt (MAX_BATCH without one, u64::MAX for an
-    /// unbounded target: the clock turns a surplus into dt = 0 no-ops).
+    /// Steps to reach `target` at the dt of the last batch that ended short of its target
+    /// (else the last dt; MAX_BATCH without one, u64::MAX for an unbounded target: the clock
+    /// turns a surplus into dt = 0 no-ops).
     fn steps_needed(&self, target: f64) -> u64 {
-        let (t, last) = (self.time(), self.clock.dt_last);
+        let t = self.time();
+        let last = if self.dt_guess > 0.0 {
+            self.dt_guess
+        } else {
+            self.clock.dt_last
+        };
         if !target.is_finite() {
             u64::MAX
         } else if last > 0.0 {

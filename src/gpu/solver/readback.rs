@@ -244,6 +244,7 @@ impl GpuSolver {
         }
         q.write_buffer(&self.residual, 0, bytemuck::cast_slice(&state.residual));
         self.rates_ready = !carried.is_empty();
+        self.dt_guess = 0.0;
         if self.rates_ready {
             let c = Carried::from_bytes(carried, state.len())?;
             let r = &self.rates;
