@@ -926,6 +926,14 @@ fn bench_json_has_the_documented_fields_and_passes() {
     }
     assert_eq!(r["steps"], 3);
     assert_eq!(r["drag"], "explicit");
+    // The GPU's batch and reorder fields are left out for the CPU.
+    for key in [
+        "host_record_us_per_step",
+        "batches_ahead_share",
+        "gpu_reorder",
+    ] {
+        assert!(r[key].is_null(), "results[0].{key} on the CPU: {r}");
+    }
     let passes = r["passes"].as_array().expect("results[0].passes");
     let names: Vec<&str> = passes.iter().map(|p| p["pass"].as_str().unwrap()).collect();
     assert_eq!(
@@ -951,10 +959,16 @@ fn bench_json_has_the_documented_fields_and_passes() {
     let rows = cost["passes"].as_array().expect("results[0].cost.passes");
     let cost_names: Vec<&str> = rows.iter().map(|p| p["pass"].as_str().unwrap()).collect();
     assert_eq!(cost_names, names);
+    // The reorder into cell order by phase (every 50 steps) amortised in the totals.
+    let reorder = &cost["reorder"];
+    assert_eq!(reorder["every_steps"], 50);
+    let amortised = reorder["bytes_per_particle_step"].as_f64().unwrap();
+    assert!(amortised > 0.0, "{reorder}");
     let sum: f64 = rows
         .iter()
         .map(|p| p["streamed_bytes"].as_f64().unwrap())
-        .sum();
+        .sum::<f64>()
+        + amortised;
     assert!((sum - cost["streamed_bytes"].as_f64().unwrap()).abs() < 1e-6 * sum);
     assert!(cost["cached_bytes"].as_f64().unwrap() < sum);
     // The default leapfrog's step: the grid's 6, one for each rate pass (no water's

@@ -1219,3 +1219,34 @@ fn close_output_times_record_few_steps_past_them() {
         );
     }
 }
+
+/// `bench --backend gpu` reports the reorder setting and the batches: with `--reorder on`
+/// and 150 steps (three batches) some batches go ahead and the host's recording time is
+/// counted; with `--no-look-ahead` none goes ahead; `--reorder off` says so.
+#[test]
+fn cli_bench_reports_the_reorder_and_the_look_ahead() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut results = Vec::new();
+    for extra in [
+        &["--reorder", "on"][..],
+        &["--reorder", "off", "--no-look-ahead"],
+    ] {
+        let json = dir.path().join("bench.json");
+        let mut args = vec!["bench", "--case", "cases/dam_break.toml", "--steps", "150"];
+        args.extend_from_slice(&["--backend", "gpu", "--json", json.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        let out = seepsph(&args, &[]);
+        assert!(out.status.success(), "{}", describe(&out));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        results.push(v["results"][0].clone());
+    }
+    let (on, off) = (&results[0], &results[1]);
+    assert_eq!(on["gpu_reorder"], true, "{on}");
+    assert_eq!(off["gpu_reorder"], false, "{off}");
+    assert!(on["batches_ahead_share"].as_f64().unwrap() > 0.0, "{on}");
+    assert_eq!(off["batches_ahead_share"].as_f64(), Some(0.0), "{off}");
+    for r in [on, off] {
+        assert!(r["host_record_us_per_step"].as_f64().unwrap() > 0.0, "{r}");
+    }
+}
