@@ -25,8 +25,8 @@ pub struct GpuParticles {
     /// of the solver share one kind buffer (`share_kind_pos0_and_id`).
     pub kind: wgpu::Buffer,
     /// Initial positions (`State::pos0`), by which the momentum pass finds the surface
-    /// load's rows; never written on the GPU (a particle the inflow adds has a stale one:
-    /// only soil is loaded). Shared by the two sets like `kind`.
+    /// load's rows; on the GPU only permuted by `gpu::reorder` (a particle the inflow adds
+    /// has a stale one: only soil is loaded). Shared by the two sets like `kind`.
     pub pos0: wgpu::Buffer,
     /// The particles' stable numbers (`State::id`): no pass reads them; `gpu::reorder`
     /// permutes them with the rest, and the host reads them back to know which particle

@@ -24,9 +24,11 @@
 //! `Solver` on top of this schedule; `readback` holds the state read-backs, the restore from
 //! a checkpoint and the per-pass timing; `groups` the bind groups of the rate passes.
 //! Every `solver::REORDER_EVERY` steps, after the inflow, the particles of set k are put in
-//! cell order into set o (`gpu::reorder`, as the CPU path does), and the step runs from set
-//! o; the host reads the particle ids back with the state. The two sets share one kind
-//! buffer: only the inflow pass changes kinds, at the start of a step.
+//! cell order by phase into set o (`gpu::reorder`; on a hardware adapter, off by default on
+//! a software one), and the step runs from set o; the host reads the particle ids back with
+//! the state. Batches are submitted through `batch`, the next one before the host waits for
+//! the last (the look-ahead). The two sets share one kind buffer: only the inflow pass
+//! changes kinds, at the start of a step.
 
 mod batch;
 mod driver;
@@ -123,8 +125,9 @@ pub struct GpuSolver {
     /// target needs are guessed from it, not from a step shortened to land on an output
     /// time (`driver::steps_needed`).
     dt_guess: f32,
-    /// Host copy of the state; `id` and `pos0` never change on the GPU (a particle the
-    /// inflow adds gets its read-back position as `pos0`).
+    /// Host copy of the state; its `id`s are read back with it (`gpu::reorder` moves the
+    /// particles), its `pos0` follows them by id (a particle the inflow adds gets its
+    /// read-back position as `pos0`: `readback::update_order_and_kinds`).
     host: State,
     host_fresh: bool,
 }
