@@ -1,5 +1,5 @@
-// The particles put in cell order by phase (cpu::grid::Grid::cell_order stably partitioned by
-// solver::grid::order_class, solver::grid::phase_cell_order), at the start of every
+// The particles put in cell order by phase (cpu::grid::Grid::cell_order stably sorted by
+// solver::grid::order_class: solver::grid::phase_cell_order), at the start of every
 // REORDER_EVERY-th step after the inflow, as the CPU path puts them in cell order: the
 // neighbours of a particle then sit near it in memory, so a gather's reads of them coalesce
 // on a hardware GPU, and the water, the soil phase and the walls each fill whole SIMD groups
@@ -8,11 +8,11 @@
 //   class_flags: per slot of the cell order, 1 for water, 1 for the soil phase; per
 //                particle, 1 for an idle slot; their exclusive scans (gpu::scan) are the
 //                ranks within each class
-//   cell_order:  order[s] = the particle that goes to slot s: the water in cell order, the
-//                soil phase in cell order, the walls, pile and held soil in cell order,
-//                then the idle slots in index order (so the inflow's spare slots stay at
-//                the end). Not a reorder step by the GPU's clock (a step past the
-//                target): order[s] = s
+//   phase_cell_order: order[s] = the particle that goes to slot s: the water in cell
+//                order, the soil phase in cell order, the walls, pile and held soil in
+//                cell order, then the idle slots in index order (so the inflow's spare
+//                slots stay at the end). Not a reorder step by the GPU's clock (a step
+//                past the target): order[s] = s
 //   permute_*:   dst[s] = src[order[s]] for one field of 4, 8 or 16 bytes
 // REORDER_EVERY (solver::REORDER_EVERY) is prepended by gpu::reorder.
 
@@ -38,13 +38,17 @@
 @group(0) @binding(17) var<storage, read> water_before: array<u32>;
 @group(0) @binding(18) var<storage, read> soil_before: array<u32>;
 
-// solver::grid::order_class: 0 water, 1 the soil phase, 2 walls, pile and held soil.
+// solver::grid::order_class: 0 water, 1 the soil phase, 2 walls, pile and held soil, 3 idle
+// slots (which are in no cell: `class_flags` gives every slot past the cells' class 3).
 fn order_class(k: u32) -> u32 {
     if k == KIND_WATER {
         return 0u;
     }
     if k == KIND_SOIL || k == KIND_SEDIMENT {
         return 1u;
+    }
+    if k == KIND_IDLE {
+        return 3u;
     }
     return 2u;
 }
@@ -74,7 +78,7 @@ fn class_flags(
 }
 
 @compute @workgroup_size(WG_SIZE)
-fn cell_order(
+fn phase_cell_order(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,

@@ -1018,8 +1018,7 @@ fn gpu_reorders_into_the_cell_order_by_phase() {
     let expected_order = |s: &State, params: &Params| -> Vec<u32> {
         let mut grid = Grid::default();
         grid.build_cells(&s.pos, &s.kind, params);
-        let total = *grid.start.last().unwrap() as usize;
-        phase_cell_order(&grid.sorted[..total], &s.kind)
+        phase_cell_order(&grid.cell_order(), &s.kind)
             .iter()
             .map(|&o| s.id[o as usize])
             .collect()

@@ -63,7 +63,7 @@ impl Reorder {
         let order = compute_pipeline(
             device,
             &module,
-            "cell_order",
+            "phase_cell_order",
             &[
                 params,
                 storage_entry(1, true),
@@ -168,7 +168,7 @@ impl ReorderGroups {
         let order_groups = [0, 1].map(|k| {
             bind_group(
                 device,
-                "cell_order",
+                "phase_cell_order",
                 &reorder.order.0,
                 &[
                     (0, params),

@@ -13,29 +13,24 @@ pub const CELL_REACH: i32 = 1;
 pub const NO_CELL: u32 = u32::MAX;
 
 /// The GPU reorder's phase classes (`gpu::reorder`, `order_class` in shaders/reorder.wgsl): 0
-/// water, 1 the soil phase (soil, sediment), 2 walls, pile and held soil.
+/// water, 1 the soil phase (soil, sediment), 2 walls, pile and held soil, 3 idle slots.
 pub fn order_class(kind: u32) -> u32 {
-    use crate::physics::{KIND_SEDIMENT, KIND_SOIL, KIND_WATER};
+    use crate::physics::{KIND_IDLE, KIND_SEDIMENT, KIND_SOIL, KIND_WATER};
     match kind {
         KIND_WATER => 0,
         KIND_SOIL | KIND_SEDIMENT => 1,
+        KIND_IDLE => 3,
         _ => 2,
     }
 }
 
-/// The GPU path's particle order (`gpu::reorder`): `in_cells` (the particles in a cell, in
-/// cell order, ascending index inside a cell: a grid's `sorted[..total]`) stably
-/// partitioned by `order_class`, then the idle slots (kind `KIND_IDLE`) in index order.
-pub fn phase_cell_order(in_cells: &[u32], kind: &[u32]) -> Vec<u32> {
-    let mut order = Vec::with_capacity(kind.len());
-    for class in 0..3 {
-        order.extend(
-            in_cells
-                .iter()
-                .filter(|&&i| order_class(kind[i as usize]) == class),
-        );
-    }
-    order.extend((0..kind.len() as u32).filter(|&i| kind[i as usize] == crate::physics::KIND_IDLE));
+/// The GPU path's particle order (`gpu::reorder`, `phase_cell_order` in
+/// shaders/reorder.wgsl): a cell order (`cpu::grid::Grid::cell_order`: the particles in
+/// cells, ascending index inside a cell, then the idle slots in index order) stably sorted
+/// by `order_class`.
+pub fn phase_cell_order(cell_order: &[u32], kind: &[u32]) -> Vec<u32> {
+    let mut order = cell_order.to_vec();
+    order.sort_by_key(|&i| order_class(kind[i as usize]));
     order
 }
 
