@@ -1,6 +1,6 @@
 // Grid pass 1 (cpu::grid::count_cells): the cell of every particle and the number of
-// particles per cell; idle particles are in no cell (NO_CELL). `count` must be zeroed before
-// the dispatch.
+// particles per cell; idle particles are in no cell (NO_CELL). `count` must be zero before
+// the dispatch: scatter_atomic counts it back down to zero (created zeroed).
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> pos: array<vec2<f32>>;

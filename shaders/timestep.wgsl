@@ -1,11 +1,11 @@
 // Variable time step on the GPU, no read-back (cpu::timestep::time_step and the landing
-// rule of cpu::CpuSolver::step). Three entry points, dispatched in this order each step,
+// rule of cpu::CpuSolver::step). Two entry points, dispatched in this order each step,
 // between the rates at y^n and the predictor:
-//   clear            (1 invocation)  maxima = 0
 //   max_speed_accel  (n particles)   maxima = (max |v|, max |a|) over water and soil, as
 //                                    the bits of non-negative f32 (they order like u32)
 //   time_step        (1 invocation)  dt of the step from the maxima and the clock's limits;
-//                                    advances the clock to the end of the step
+//                                    advances the clock to the end of the step; maxima = 0
+//                                    again for the next step's reduction
 // The time advances here, once per step: after time_step, clock.t is t^{n+1} and clock.dt
 // the dt that the predictor and corrector of this step integrate with.
 
@@ -21,14 +21,6 @@ var<workgroup> wg_max: array<atomic<u32>, 2>;
 
 // A large finite stand-in for "no limit" (WGSL may assume there are no infinities).
 const NO_LIMIT: f32 = 3.4028234e38;
-
-// GPU only: the reduction accumulates into atomics, which must start at 0 (the CPU's
-// max_speed_accel starts its reduce from 0 itself).
-@compute @workgroup_size(1)
-fn clear() {
-    atomicStore(&maxima[0], 0u);
-    atomicStore(&maxima[1], 0u);
-}
 
 // cpu::timestep::max_speed_accel: one workgroup-level max, then one global atomicMax per
 // workgroup and quantity.
@@ -62,6 +54,12 @@ fn max_speed_accel(
 fn time_step() {
     let vbits = atomicLoad(&maxima[0]);
     let abits = atomicLoad(&maxima[1]);
+    // GPU only: the reduction accumulates into atomics, which must start at 0 (the CPU's
+    // max_speed_accel starts its reduce from 0 itself). Zeroed here, where they are
+    // consumed, rather than by a dispatch of its own before the reduction: one dispatch
+    // fewer per step. The buffer is created zeroed for the first step.
+    atomicStore(&maxima[0], 0u);
+    atomicStore(&maxima[1], 0u);
     let vmax = bitcast<f32>(vbits);
     let amax = bitcast<f32>(abits);
     var c = clock;

@@ -971,15 +971,18 @@ fn bench_json_has_the_documented_fields_and_passes() {
         + amortised;
     assert!((sum - cost["streamed_bytes"].as_f64().unwrap()).abs() < 1e-6 * sum);
     assert!(cost["cached_bytes"].as_f64().unwrap() < sum);
-    // The default leapfrog's step: the grid's 6, one for each rate pass (no water's
-    // transport pass: the case has no soil), 3 for the time step, 2 integrations (the
-    // predictor-corrector's: 17 here).
+    // The default staggered leapfrog's step on the dam break: the grid's 5 (hash_count, a
+    // two-level scan whose last add scatter_atomic does, the two scatters), one for each
+    // rate pass (no water's transport pass: the case has no soil), 2 for the time step, 3
+    // integrations; no clears (counted as recorded: gpu_solver.rs
+    // `recorded_dispatches_match_the_cost_model`).
     let dispatches: u64 = rows
         .iter()
         .map(|p| p["dispatches_per_step"].as_u64().unwrap())
         .sum();
     assert_eq!(cost["dispatches_per_step"].as_u64().unwrap(), dispatches);
-    assert!(dispatches >= 14, "{cost}");
+    assert_eq!(dispatches, 13, "{cost}");
+    assert_eq!(cost["clears_per_step"].as_u64(), Some(0), "{cost}");
     assert!(cost["census"]["candidates"].as_f64().unwrap() > 0.0);
     let proj = cost["projected"].as_array().unwrap();
     assert!(proj[0].as_f64().unwrap() > 0.0 && proj[1].as_f64() > proj[0].as_f64());

@@ -70,13 +70,21 @@ fn grid_parity_kinds(
     let pos_buf = storage_init(device, "pos", pos);
     let kind_buf = storage_init(device, "kind", kind);
     let grid = GpuGrid::new(device, passes, &p, &params, &pos_buf, &kind_buf);
+    // Two builds in one encoder with no clear between them: the second sees the counts
+    // the first's scatter_atomic counted back down to zero.
     let mut enc = device.create_command_encoder(&Default::default());
+    grid.encode(passes, &mut enc);
     grid.encode(passes, &mut enc);
     let t = Instant::now();
     queue.submit([enc.finish()]);
     let mut rb = Readback::new(device, 16);
     let g = grid.read(device, queue, &mut rb);
     let gpu_s = t.elapsed().as_secs_f64();
+    let left: Vec<u32> = rb.read(device, queue, &grid.count, grid.cells as usize);
+    assert!(
+        left.iter().all(|&c| c == 0),
+        "{label}: count not zero after a build"
+    );
     let t = Instant::now();
     let mut c = Grid::default();
     c.build(pos, kind, &p);
@@ -305,6 +313,26 @@ fn scan_matches_cpu_for_any_length() {
             seepsph::cpu::grid::exclusive_scan(&count, &mut want);
             first_mismatch(
                 &format!("scan wg {wg} len {len} ({} levels)", plan.levels()),
+                &got,
+                &want,
+            );
+            // The grid's plan: the last add left to the consumer (scatter_atomic).
+            let local = storage_buffer(device, "local start", (len as u64 + 1) * 4);
+            let plan = scan.plan_leaving_last_add(device, &src, len, &local, len + 1);
+            let mut enc = device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                scan.encode(&mut pass, &plan);
+            }
+            queue.submit([enc.finish()]);
+            let local: Vec<u32> = rb.read(device, queue, &local, len as usize + 1);
+            let blocks = (len + 1).div_ceil(wg) as usize;
+            let block_start: Vec<u32> = rb.read(device, queue, plan.block_start().unwrap(), blocks);
+            let got: Vec<u32> = (0..local.len())
+                .map(|i| local[i] + block_start[i / wg as usize])
+                .collect();
+            first_mismatch(
+                &format!("scan wg {wg} len {len}, last add left out"),
                 &got,
                 &want,
             );
@@ -702,7 +730,10 @@ fn scatter_rank_orders_any_slot_permutation() {
     let params = seepsph::gpu::util::uniform_init(device, "params", &p);
     let cell_of = storage_init(device, "cell_of", &g.cell_of);
     let start = storage_init(device, "start", &g.start);
-    let fill = storage_buffer(device, "fill", g.count.len() as u64 * 4);
+    // scatter_atomic's buffers, bound but not dispatched here.
+    let count = storage_buffer(device, "count", g.count.len() as u64 * 4);
+    let local_start = storage_buffer(device, "local start", g.start.len() as u64 * 4);
+    let block_start = storage_buffer(device, "block start", 16);
     let unsorted = storage_init(device, "unsorted", &shuffled);
     let sorted = storage_buffer(device, "sorted", pos.len() as u64 * 4);
     let pos_buf = storage_init(device, "pos", &pos);
@@ -714,7 +745,9 @@ fn scatter_rank_orders_any_slot_permutation() {
         &seepsph::gpu::grid::ScatterBuffers {
             cell_of: &cell_of,
             start: &start,
-            fill: &fill,
+            count: &count,
+            local_start: &local_start,
+            block_start: &block_start,
             unsorted: &unsorted,
             sorted: &sorted,
             pos: &pos_buf,

@@ -853,22 +853,28 @@ fn dt_parity(ctx: &GpuContext, p: &Params, st: &State, r: &Rates, dominant: &str
     let mut c = Clock::new(p, ph);
     c.set_target(10.0);
     let clock = c.buffer(device);
-    // Junk in the maxima: the clear must run first.
-    queue.write_buffer(
-        &ts.maxima,
-        0,
-        bytemuck::cast_slice(&[u32::MAX - 5, 0x7f000000]),
-    );
     let bg = ts.bind(device, &gst, &grates, &clock);
-    let mut enc = device.create_command_encoder(&Default::default());
-    {
-        let mut cp = enc.begin_compute_pass(&Default::default());
-        ts.encode(&mut cp, &bg, st.len() as u32);
-    }
-    queue.submit([enc.finish()]);
+    let run = |full: bool| {
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut cp = enc.begin_compute_pass(&Default::default());
+            if full {
+                ts.encode(&mut cp, &bg, st.len() as u32);
+            } else {
+                ts.encode_reduction(&mut cp, &bg, st.len() as u32);
+            }
+        }
+        queue.submit([enc.finish()]);
+    };
+    // The reduction alone (from the maxima's zeroed start), then the whole time step, which
+    // must leave the maxima zero for the next step's reduction (there is no clear).
     let mut rb = Readback::new(device, 16);
-    let got = Clock::read(device, queue, &mut rb, &clock);
+    run(false);
     let maxima: Vec<f32> = rb.read(device, queue, &ts.maxima, 2);
+    run(true);
+    let got = Clock::read(device, queue, &mut rb, &clock);
+    let left: Vec<u32> = rb.read(device, queue, &ts.maxima, 2);
+    assert_eq!(left, [0, 0], "{label}: time_step left the maxima");
     let want = time_step(st, r, p, ph);
     let (vmax, amax) = max_speed_accel(st, r);
     let rel = ((got.dt - want) / want).abs();

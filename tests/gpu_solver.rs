@@ -1248,4 +1248,60 @@ fn cli_bench_reports_the_reorder_and_the_look_ahead() {
     for r in [on, off] {
         assert!(r["host_record_us_per_step"].as_f64().unwrap() > 0.0, "{r}");
     }
+    // The dispatches as recorded: the staggered step's 13 on the dam break
+    // (`recorded_dispatches_match_the_cost_model`), and with the reorder its 29 on the
+    // steps it runs.
+    assert_eq!(off["dispatches_per_step"].as_f64(), Some(13.0), "{off}");
+    let with = on["dispatches_per_step"].as_f64().unwrap();
+    assert!(with > 13.0 && with < 13.0 + 29.0 / 25.0, "{on}");
+}
+
+#[test]
+fn recorded_dispatches_match_the_cost_model() {
+    // The dispatches a step records (`gpu::util::dispatch`, `BatchStats::dispatches`) are
+    // what the cost model counts (`bench::cost::model`, which `bench --passes` prints):
+    // with no soil, with soil and the inflow, under each integrator; the reorder's on its
+    // steps. The filter is off (the model leaves it out).
+    use seepsph::physics::{INTEGRATOR_LEAPFROG as LF, INTEGRATOR_STAGGERED};
+    for (name, integrator) in [
+        ("dam_break.toml", INTEGRATOR_STAGGERED),
+        ("kodaka2001.toml", INTEGRATOR_STAGGERED),
+        ("kodaka2001.toml", LF),
+        ("kodaka2001.toml", INTEGRATOR_PREDICTOR_CORRECTOR),
+    ] {
+        let (mut params, state, _) = setup(name);
+        params.integrator = integrator;
+        params.filter_every = 0;
+        let mut grid = Grid::default();
+        grid.build(&state.pos, &state.kind, &params);
+        let cost =
+            seepsph::bench::cost::model(&grid.census(&state.pos, &state.kind, &params), &params);
+        for reorder in [false, true] {
+            let mut g = gpu_solver(params, state.clone());
+            g.set_reorder(reorder);
+            // Each batch exactly what is asked for, so the steps' numbers are known.
+            g.set_look_ahead(false);
+            // The first step records the leapfrogs' prologue: start after it.
+            g.advance(f64::INFINITY, 1).unwrap();
+            let a = g.batch_stats().unwrap();
+            let steps = 2 * REORDER_EVERY;
+            g.advance(f64::INFINITY, 1 + steps).unwrap();
+            let b = g.batch_stats().unwrap();
+            let recorded = b.steps_recorded - a.steps_recorded;
+            let reorders = (1..1 + recorded)
+                .filter(|&s| reorder && seepsph::solver::is_reorder_step(s))
+                .count() as u64;
+            let want = recorded * cost.dispatches_per_step as u64
+                + reorders * cost.reorder.dispatches_per_reorder as u64;
+            assert_eq!(
+                b.dispatches - a.dispatches,
+                want,
+                "{name}, integrator {integrator}, reorder {reorder}: {recorded} steps, \
+                 {reorders} reorders, the model's {} per step and {} per reorder",
+                cost.dispatches_per_step,
+                cost.reorder.dispatches_per_reorder
+            );
+            assert_eq!(cost.clears_per_step, 0);
+        }
+    }
 }

@@ -122,17 +122,19 @@ pub fn model(c: &Census, p: &Params) -> Cost {
     // [own reads + writes, neighbour reads] of one call, all particles; dispatches, clears.
     let call = |pass: &str| -> ([f64; 2], u32, u32) {
         match pass {
-            // hash_count, scan_blocks (+ scan_add per level above the first), scatter_atomic,
+            // hash_count, scan_blocks per level (+ scan_add per level above the second: level
+            // 0's add is folded into scatter_atomic), scatter_atomic (its cell's start from
+            // the scan's two outputs, the count counted down; per cell start written),
             // scatter_rank (which reads its own cell, and its position and kind for the 16-B
-            // candidate record it writes); the count and fill clears.
+            // candidate record it writes). No clears: `count` is zero between builds.
             "grid" => {
                 let own = n * 8.0
                     + nc * (8.0 + 8.0)
                     + n * 4.0
-                    + nc * (4.0 + 8.0 + 4.0)
+                    + nc * (4.0 + 4.0 + 8.0 + 4.0)
                     + nc * (16.0 + 4.0 * c.own_cell + 4.0 + 12.0 + 16.0)
-                    + cells * (8.0 + 8.0 + if levels > 1 { 8.0 } else { 0.0 });
-                ([own, 0.0], 2 + 2 * levels, 2)
+                    + cells * (8.0 + 8.0 + 12.0);
+                ([own, 0.0], 3 + levels + levels.saturating_sub(2), 0)
             }
             // Water only (the others write the free transport): pos, kind, v; the transport
             // and u written; a neighbour's rho or (porous) v and rho_kin.
@@ -184,8 +186,8 @@ pub fn model(c: &Census, p: &Params) -> Cost {
                 1,
                 0,
             ),
-            // clear, max_speed_accel (28 B per mobile particle), time_step.
-            "time_step" => ([nm * 28.0, 0.0], 3, 0),
+            // max_speed_accel (28 B per mobile particle), time_step (which zeroes the maxima).
+            "time_step" => ([nm * 28.0, 0.0], 2, 0),
             // A mobile particle also reads and writes its 16-B compensation residual (the
             // predictor writes none: 16 B counted too many there).
             "integrate" => ([nm * 184.0 + other * 108.0, 0.0], 1, 0),

@@ -38,6 +38,11 @@ pub struct BenchResult {
     pub host_record_us_per_step: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub batches_ahead_share: Option<f64>,
+    /// GPU only: the compute dispatches recorded per step of the timed batches (counted as
+    /// recorded; the reorder's amortised over its steps, `--reorder`), the figure the cost
+    /// model's `dispatches_per_step` predicts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dispatches_per_step: Option<f64>,
     /// GPU only: whether the particles were put in cell order by phase (`--reorder`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_reorder: Option<bool>,
@@ -111,7 +116,8 @@ pub fn measure(
     let batches = b0.zip(solver.batch_stats()).map(|(a, b)| {
         let record = (b.record_s - a.record_s) / done.max(1) as f64 * 1e6;
         let ahead = (b.ahead - a.ahead) as f64 / (b.batches - a.batches).max(1) as f64;
-        (record, ahead)
+        let steps = (b.steps_recorded - a.steps_recorded).max(1) as f64;
+        (record, ahead, (b.dispatches - a.dispatches) as f64 / steps)
     });
     let a = solver.adapter();
     Ok(BenchResult {
@@ -141,6 +147,7 @@ pub fn measure(
         cost: None,
         host_record_us_per_step: batches.map(|b| b.0),
         batches_ahead_share: batches.map(|b| b.1),
+        dispatches_per_step: batches.map(|b| b.2),
         gpu_reorder: solver.reorders(),
     })
 }
@@ -314,6 +321,7 @@ mod tests {
             cost: None,
             host_record_us_per_step: None,
             batches_ahead_share: None,
+            dispatches_per_step: None,
             gpu_reorder: None,
         }
     }

@@ -92,18 +92,22 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 });
             match measured {
                 Ok(r) => {
-                    let host =
-                        match (r.host_record_us_per_step, r.batches_ahead_share) {
-                            (Some(us), Some(ahead)) => {
-                                format!(
-                            "; reorder {}; the host recorded {us:.1} us per step, {:.0} % of \
-                             the batches ahead",
-                            if r.gpu_reorder == Some(true) { "on" } else { "off" },
-                            ahead * 100.0
-                        )
-                            }
-                            _ => String::new(),
-                        };
+                    let host = match (r.host_record_us_per_step, r.batches_ahead_share) {
+                        (Some(us), Some(ahead)) => {
+                            format!(
+                                "; reorder {}; {:.2} dispatches per step; the host recorded \
+                             {us:.1} us per step, {:.0} % of the batches ahead",
+                                if r.gpu_reorder == Some(true) {
+                                    "on"
+                                } else {
+                                    "off"
+                                },
+                                r.dispatches_per_step.unwrap_or(f64::NAN),
+                                ahead * 100.0
+                            )
+                        }
+                        _ => String::new(),
+                    };
                     eprintln!(
                         "{} dx = {dx}: {:.4e} particle-steps/s{host}",
                         r.backend, r.particle_steps_per_s

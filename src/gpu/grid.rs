@@ -70,8 +70,9 @@ impl HashCount {
 }
 
 /// Pass 3: scatter into cell order with a deterministic order inside each cell
-/// (shaders/scatter.wgsl: atomic slots, then each particle's rank among its cell, which
-/// also writes the slot's candidate record `cand`).
+/// (shaders/scatter.wgsl: the scan's last add and atomic slots counted down from `count`,
+/// then each particle's rank among its cell, which also writes the slot's candidate record
+/// `cand`).
 pub struct Scatter {
     pub wg: u32,
     pub atomic_layout: wgpu::BindGroupLayout,
@@ -81,8 +82,9 @@ pub struct Scatter {
 }
 
 impl Scatter {
-    pub fn new(device: &wgpu::Device, wg: u32) -> Scatter {
-        let module = shader_module(device, "scatter", compose(shader::SCATTER, wg));
+    /// `wg_scan`: the block length of the scan whose last add scatter_atomic does.
+    pub fn new(device: &wgpu::Device, wg: u32, wg_scan: u32) -> Scatter {
+        let module = shader_module(device, "scatter", scatter_source(wg, wg_scan));
         let (atomic_layout, atomic_pipeline) = compute_pipeline(
             device,
             &module,
@@ -90,9 +92,11 @@ impl Scatter {
             &[
                 uniform_entry(0, params_uniform_size()),
                 storage_entry(1, true),
-                storage_entry(2, true),
                 storage_entry(3, false),
                 storage_entry(4, false),
+                storage_entry(10, false),
+                storage_entry(11, true),
+                storage_entry(12, true),
             ],
         );
         let (rank_layout, rank_pipeline) = compute_pipeline(
@@ -129,7 +133,9 @@ impl Scatter {
         let ScatterBuffers {
             cell_of,
             start,
-            fill,
+            count,
+            local_start,
+            block_start,
             unsorted,
             sorted,
             pos,
@@ -144,9 +150,11 @@ impl Scatter {
                 &[
                     (0, params),
                     (1, cell_of),
-                    (2, start),
-                    (3, fill),
+                    (3, count),
                     (4, unsorted),
+                    (10, start),
+                    (11, local_start),
+                    (12, block_start),
                 ],
             ),
             bind_group(
@@ -167,29 +175,42 @@ impl Scatter {
         )
     }
 
-    /// `fill` must have been cleared in the same encoder before the pass.
+    /// `n` particles in `cells` cells; `count` holds the counts of this build (hash_count)
+    /// and is zero again after it.
     pub fn encode(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
         atomic_bg: &wgpu::BindGroup,
         rank_bg: &wgpu::BindGroup,
         n: u32,
+        cells: u32,
     ) {
         pass.set_pipeline(&self.atomic_pipeline);
         pass.set_bind_group(0, atomic_bg, &[]);
-        dispatch_items(pass, n, self.wg);
+        dispatch_items(pass, n.max(cells + 1), self.wg);
         pass.set_pipeline(&self.rank_pipeline);
         pass.set_bind_group(0, rank_bg, &[]);
         dispatch_items(pass, n, self.wg);
     }
 }
 
-/// The buffers the scatter binds.
+/// scatter.wgsl as compiled: the scan's block length, then the composed pass.
+pub fn scatter_source(wg: u32, wg_scan: u32) -> String {
+    format!(
+        "const SCAN_BLOCK: u32 = {wg_scan}u;\n{}",
+        compose(shader::SCATTER, wg)
+    )
+}
+
+/// The buffers the scatter binds: `start` written by scatter_atomic from the scan's
+/// `local_start` and `block_start` (`ScanPlan::block_start`), read by scatter_rank.
 #[derive(Clone, Copy)]
 pub struct ScatterBuffers<'a> {
     pub cell_of: &'a wgpu::Buffer,
     pub start: &'a wgpu::Buffer,
-    pub fill: &'a wgpu::Buffer,
+    pub count: &'a wgpu::Buffer,
+    pub local_start: &'a wgpu::Buffer,
+    pub block_start: &'a wgpu::Buffer,
     pub unsorted: &'a wgpu::Buffer,
     pub sorted: &'a wgpu::Buffer,
     pub pos: &'a wgpu::Buffer,
@@ -213,7 +234,7 @@ impl GridPasses {
         GridPasses {
             hash_count: HashCount::new(device, wg_particles),
             scan: Scan::new(device, wg_scan),
-            scatter: Scatter::new(device, wg_particles),
+            scatter: Scatter::new(device, wg_particles, wg_scan),
         }
     }
 }
@@ -226,10 +247,13 @@ pub struct GpuGrid {
     pub n_particles: u32,
     pub cells: u32,
     pub cell_of: wgpu::Buffer,
+    /// The particles per cell while a build runs; zero between builds (scatter_atomic
+    /// counts it down).
     pub count: wgpu::Buffer,
-    /// cells + 1 entries: the exclusive scan of `count` with the total appended.
+    /// cells + 1 entries: the exclusive scan of the counts with the total appended.
     pub start: wgpu::Buffer,
-    pub fill: wgpu::Buffer,
+    /// The scan within each block of the scan (scatter_atomic adds the blocks' starts).
+    pub local_start: wgpu::Buffer,
     pub unsorted: wgpu::Buffer,
     pub sorted: wgpu::Buffer,
     /// Per slot of `sorted`: (bits of x, bits of y, kind, particle index) as vec4<u32>,
@@ -254,21 +278,26 @@ impl GpuGrid {
         let cell_of = storage_buffer(device, "cell_of", n as u64 * 4);
         let count = storage_buffer(device, "count", cells as u64 * 4);
         let start = storage_buffer(device, "start", (cells as u64 + 1) * 4);
-        let fill = storage_buffer(device, "fill", cells as u64 * 4);
+        let local_start = storage_buffer(device, "local start", (cells as u64 + 1) * 4);
         let unsorted = storage_buffer(device, "unsorted", n as u64 * 4);
         let sorted = storage_buffer(device, "sorted", n as u64 * 4);
         let cand = storage_buffer(device, "cand", n as u64 * 16);
         let hash_bg = passes
             .hash_count
             .bind(device, params, pos, &cell_of, &count, kind);
-        let scan_plan = passes.scan.plan(device, &count, cells, &start, cells + 1);
+        let scan_plan =
+            passes
+                .scan
+                .plan_leaving_last_add(device, &count, cells, &local_start, cells + 1);
         let scatter_bgs = passes.scatter.bind(
             device,
             params,
             &ScatterBuffers {
                 cell_of: &cell_of,
                 start: &start,
-                fill: &fill,
+                count: &count,
+                local_start: &local_start,
+                block_start: scan_plan.block_start().expect("planned so"),
                 unsorted: &unsorted,
                 sorted: &sorted,
                 pos,
@@ -282,7 +311,7 @@ impl GpuGrid {
             cell_of,
             count,
             start,
-            fill,
+            local_start,
             unsorted,
             sorted,
             cand,
@@ -292,10 +321,9 @@ impl GpuGrid {
         }
     }
 
-    /// Record a full grid build (clears, then the three passes in one compute pass).
+    /// Record a full grid build (the three passes in one compute pass; no clear: `count`
+    /// is zero between builds).
     pub fn encode(&self, passes: &GridPasses, encoder: &mut wgpu::CommandEncoder) {
-        encoder.clear_buffer(&self.count, 0, None);
-        encoder.clear_buffer(&self.fill, 0, None);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("grid"),
             timestamp_writes: None,
@@ -309,6 +337,7 @@ impl GpuGrid {
             &self.scatter_bgs.0,
             &self.scatter_bgs.1,
             self.n_particles,
+            self.cells,
         );
     }
 
@@ -322,7 +351,8 @@ impl GpuGrid {
         rb.read(device, queue, &self.cand, self.n_particles as usize)
     }
 
-    /// Read the grid back as a `solver::grid::Grid` (tests, diagnostics).
+    /// Read the grid back as a `solver::grid::Grid` (tests, diagnostics); the counts from
+    /// `start` (`count` is zero after a build).
     pub fn read(
         &self,
         device: &wgpu::Device,
@@ -331,10 +361,11 @@ impl GpuGrid {
     ) -> crate::solver::grid::Grid {
         let n = self.n_particles as usize;
         let cells = self.cells as usize;
+        let start: Vec<u32> = rb.read(device, queue, &self.start, cells + 1);
         crate::solver::grid::Grid {
             cell_of: rb.read(device, queue, &self.cell_of, n),
-            count: rb.read(device, queue, &self.count, cells),
-            start: rb.read(device, queue, &self.start, cells + 1),
+            count: start.windows(2).map(|w| w[1] - w[0]).collect(),
+            start,
             sorted: rb.read(device, queue, &self.sorted, n),
             ..Default::default()
         }

@@ -7,7 +7,8 @@
 use super::buffers::GpuParticles;
 use super::grid::params_uniform_size;
 use super::shader::{self, compose};
-use super::util::{bind_group, dispatch_items, shader_module, storage_entry, storage_init};
+use super::util::storage_init;
+use super::util::{bind_group, dispatch, dispatch_items, shader_module, storage_entry};
 use super::util::{shared_layout_pipelines, uniform_entry, Readback};
 use crate::solver::InflowState;
 
@@ -79,7 +80,7 @@ impl Inflow {
         pass.set_pipeline(&self.level_pipeline);
         dispatch_items(pass, n, self.wg);
         pass.set_pipeline(&self.decide_pipeline);
-        pass.dispatch_workgroups(1, 1, 1);
+        dispatch(pass, 1, 1);
         pass.set_pipeline(&self.write_pipeline);
         dispatch_items(pass, self.cols, self.wg);
     }

@@ -1,6 +1,8 @@
 //! Pass 2 of the neighbour grid on the GPU (shaders/scan.wgsl), the twin of
 //! `cpu::grid::exclusive_scan`: a multi-level exclusive prefix sum of the cell counts, with
-//! the per-level uniforms and buffers of one grid size (`ScanPlan`).
+//! the per-level uniforms and buffers of one grid size (`ScanPlan`). The grid's plan leaves
+//! its last add to its consumer (`Scan::plan_leaving_last_add`, folded into
+//! `scatter_atomic`): one dispatch fewer per grid build.
 
 use super::shader::{self, compose};
 use super::util::{
@@ -32,6 +34,10 @@ pub struct Scan {
 pub struct ScanPlan {
     /// Per level: uniform, block sums, and (level >= 1) the scanned output.
     levels: Vec<ScanLevelBuffers>,
+    /// `Some` when level 0's add is left to the consumer: dst then holds the scan within
+    /// each block, and this buffer the scan of the block sums (level 1's output, or one 0
+    /// when there is one block), to be added as dst[i] + it[i / wg].
+    block_start: Option<wgpu::Buffer>,
 }
 
 struct ScanLevelBuffers {
@@ -157,7 +163,29 @@ impl Scan {
             );
             levels[k].add_bg = Some(bg);
         }
-        ScanPlan { levels }
+        ScanPlan {
+            levels,
+            block_start: None,
+        }
+    }
+
+    /// As `plan`, but level 0's add is left to the consumer (`ScanPlan::block_start`):
+    /// dst[i] + block_start[i / wg] is the exclusive scan.
+    pub fn plan_leaving_last_add(
+        &self,
+        device: &wgpu::Device,
+        src: &wgpu::Buffer,
+        n_src: u32,
+        dst: &wgpu::Buffer,
+        n: u32,
+    ) -> ScanPlan {
+        let mut plan = self.plan(device, src, n_src, dst, n);
+        plan.levels[0].add_bg = None;
+        plan.block_start = Some(match plan.levels.get(1) {
+            Some(above) => above._dst.clone().expect("levels >= 1 own their output"),
+            None => super::util::storage_init(device, "scan block start", &[0u32]),
+        });
+        plan
     }
 
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, plan: &ScanPlan) {
@@ -179,5 +207,10 @@ impl Scan {
 impl ScanPlan {
     pub fn levels(&self) -> usize {
         self.levels.len()
+    }
+
+    /// The scan of the block sums the consumer adds (`Scan::plan_leaving_last_add`).
+    pub fn block_start(&self) -> Option<&wgpu::Buffer> {
+        self.block_start.as_ref()
     }
 }

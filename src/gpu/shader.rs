@@ -61,7 +61,10 @@ pub fn all_composed() -> Vec<(&'static str, String)> {
     vec![
         ("hash_count.wgsl", compose(HASH_COUNT, WG_PARTICLES)),
         ("scan.wgsl", compose(SCAN, WG_SCAN)),
-        ("scatter.wgsl", compose(SCATTER, WG_PARTICLES)),
+        (
+            "scatter.wgsl",
+            super::grid::scatter_source(WG_PARTICLES, WG_SCAN),
+        ),
         ("pore_transport.wgsl", compose(PORE_TRANSPORT, WG_PARTICLES)),
         (
             "density_gradient.wgsl",

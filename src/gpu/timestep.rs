@@ -20,7 +20,9 @@ use super::buffers::{GpuParticles, GpuRates};
 use super::grid::params_uniform_size;
 use super::shader::{self, compose};
 use super::util::{bind_group, shared_layout_pipelines, Readback};
-use super::util::{dispatch_items, shader_module, storage_buffer, storage_entry, uniform_entry};
+use super::util::{
+    dispatch, dispatch_items, shader_module, storage_buffer, storage_entry, uniform_entry,
+};
 use crate::physics::Params;
 use crate::solver::limits::{constant_limit, Phases};
 use bytemuck::{Pod, Zeroable};
@@ -184,14 +186,14 @@ pub fn clock_size() -> u64 {
 }
 
 /// Bindings: 0 params (uniform), 1 kind, 2 vel, 3 acc (read), 4 maxima (2 x atomic<u32>,
-/// owned here), 5 clock (read_write). One layout for the three pipelines.
+/// owned here), 5 clock (read_write). One layout for the two pipelines.
 pub struct TimeStep {
     pub wg: u32,
     pub layout: wgpu::BindGroupLayout,
-    pub clear_pipeline: wgpu::ComputePipeline,
     pub reduce_pipeline: wgpu::ComputePipeline,
     pub choose_pipeline: wgpu::ComputePipeline,
-    /// (max |v|, max |a|) as f32 bits, written by max_speed_accel.
+    /// (max |v|, max |a|) as f32 bits, written by max_speed_accel, zeroed by time_step
+    /// (created zeroed).
     pub maxima: wgpu::Buffer,
 }
 
@@ -202,16 +204,15 @@ impl TimeStep {
         entries.extend((1..=3).map(|b| storage_entry(b, true)));
         entries.push(storage_entry(4, false));
         entries.push(storage_entry(5, false));
-        let (layout, [clear_pipeline, reduce_pipeline, choose_pipeline]) = shared_layout_pipelines(
+        let (layout, [reduce_pipeline, choose_pipeline]) = shared_layout_pipelines(
             device,
             &module,
             "timestep",
             &entries,
-            ["clear", "max_speed_accel", "time_step"],
+            ["max_speed_accel", "time_step"],
         );
         TimeStep {
             wg,
-            clear_pipeline,
             reduce_pipeline,
             choose_pipeline,
             layout,
@@ -242,14 +243,17 @@ impl TimeStep {
         )
     }
 
-    /// clear, max_speed_accel over `n` particles, time_step: one step's dt and clock update.
+    /// max_speed_accel over `n` particles, time_step: one step's dt and clock update.
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, bg: &wgpu::BindGroup, n: u32) {
+        self.encode_reduction(pass, bg, n);
+        pass.set_pipeline(&self.choose_pipeline);
+        dispatch(pass, 1, 1);
+    }
+
+    /// max_speed_accel alone, into `maxima` (tests: `encode` leaves them zero).
+    pub fn encode_reduction(&self, pass: &mut wgpu::ComputePass<'_>, bg: &wgpu::BindGroup, n: u32) {
         pass.set_bind_group(0, bg, &[]);
-        pass.set_pipeline(&self.clear_pipeline);
-        pass.dispatch_workgroups(1, 1, 1);
         pass.set_pipeline(&self.reduce_pipeline);
         dispatch_items(pass, n, self.wg);
-        pass.set_pipeline(&self.choose_pipeline);
-        pass.dispatch_workgroups(1, 1, 1);
     }
 }

@@ -23,8 +23,27 @@ pub fn dispatch_items(pass: &mut wgpu::ComputePass<'_>, items: u32, wg: u32) {
     let groups = items.div_ceil(wg);
     if groups > 0 {
         let (x, y) = fold(groups);
-        pass.dispatch_workgroups(x, y, 1);
+        dispatch(pass, x, y);
     }
+}
+
+thread_local! {
+    /// Dispatches recorded on this thread (`dispatch`): what `bench` reports per step.
+    /// Per thread, because a solver records on the thread that steps it and tests run
+    /// solvers side by side.
+    static RECORDED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// Record one dispatch of (x, y, 1) workgroups and count it. Every pass dispatches
+/// through here.
+pub fn dispatch(pass: &mut wgpu::ComputePass<'_>, x: u32, y: u32) {
+    RECORDED.with(|c| c.set(c.get() + 1));
+    pass.dispatch_workgroups(x, y, 1);
+}
+
+/// Dispatches recorded on this thread so far.
+pub fn recorded_dispatches() -> u64 {
+    RECORDED.with(|c| c.get())
 }
 
 pub fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {

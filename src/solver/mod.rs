@@ -37,6 +37,8 @@ pub struct BatchStats {
     pub steps_recorded: u64,
     /// Host seconds spent recording them (the submit not included).
     pub record_s: f64,
+    /// Compute dispatches recorded for them (`gpu::util::dispatch`).
+    pub dispatches: u64,
 }
 
 /// What a backend offers the run loop.

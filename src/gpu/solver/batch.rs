@@ -50,6 +50,7 @@ impl GpuSolver {
     /// target), their clock and counters copied into the next staging slot.
     pub(super) fn submit_batch(&mut self, first: u64, count: u64, remaining: u64) -> InFlight {
         let t0 = std::time::Instant::now();
+        let d0 = crate::gpu::util::recorded_dispatches();
         let mut encoder = self
             .ctx
             .device
@@ -88,6 +89,7 @@ impl GpuSolver {
         b.record_s += record_s;
         b.batches += 1;
         b.steps_recorded += count;
+        b.dispatches += crate::gpu::util::recorded_dispatches() - d0;
         InFlight {
             first,
             count,
