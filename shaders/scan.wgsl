@@ -3,7 +3,8 @@
 // and writes each block's total to `sums`; the sums are scanned by level k + 1 the same way,
 // then `scan_add` adds the scanned block sums back, top level down. Elements of `src` at or
 // past `n_src` read as 0, so scanning the cell counts over cells + 1 elements appends the
-// total (start has cells + 1 entries). Integers only: exact on every adapter.
+// total (start has cells + 1 entries). Integers only: exact on every adapter. The grid's scan
+// leaves level 0's add to scatter_atomic (gpu::scan::Scan::plan_leaving_last_add).
 
 struct ScanLevel {
     // valid elements of src
