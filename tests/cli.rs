@@ -883,6 +883,39 @@ fn zero_steps_or_threads_exit_2() {
     }
 }
 
+/// `validate --reorder on|off --backend cpu`: the option would change nothing on the CPU
+/// path, so it is refused (exit 2, naming it), and nothing is written.
+#[test]
+fn validate_reorder_with_the_cpu_backend_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    for value in ["on", "off"] {
+        let o = seepsph(&[
+            "validate",
+            "hydrostatic",
+            "--quick",
+            "--backend",
+            "cpu",
+            "--reorder",
+            value,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_code(&o, 2, &format!("--reorder {value} --backend cpu"));
+        let stderr = text(&o.stderr);
+        assert!(
+            stderr.starts_with("error: ")
+                && stderr.contains("`--reorder`")
+                && stderr.contains("`--backend cpu`"),
+            "message {stderr:?}"
+        );
+        assert!(
+            !out.exists(),
+            "--reorder {value} --backend cpu must write nothing"
+        );
+    }
+}
+
 /// `bench --passes --json`: the documented fields, every pass of a step in step order with a
 /// positive time, and the pass table on stdout.
 #[test]

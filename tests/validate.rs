@@ -17,6 +17,7 @@ fn opts(out: PathBuf, root: PathBuf) -> Options {
         cfl: None,
         soil_gradient: None,
         delta_form: None,
+        reorder: None,
     }
 }
 
@@ -180,4 +181,36 @@ fn consolidation_series() {
         * (std::f64::consts::PI / 4.0).sin()
         * (-std::f64::consts::PI.powi(2) / 4.0 * 0.2).exp();
     assert!((excess_pressure(0.5, 0.2, 1.0) - first).abs() < 0.01);
+}
+
+/// `validate --reorder on|off` on the GPU: the column settles within the tolerance either
+/// way (on a software adapter the reorder is off unless chosen: this is what a hardware
+/// adapter runs), and validation.json and summary.json say which ran.
+#[test]
+fn gpu_hydrostatic_quick_with_the_reorder_on_and_off() {
+    for on in [true, false] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = opts(dir.path().join("v"), root());
+        o.backend = Backend::Gpu;
+        o.reorder = Some(on);
+        let r = validate::run_cases(&["hydrostatic".into()], &o).expect("runs");
+        let c = &r.cases[0];
+        assert_eq!(c.status, "ok");
+        assert!(c.pass, "reorder {on}: {:?}", c.checks);
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("v/validation.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(j["cases"][0]["runs"][0]["gpu_reorder"], on, "{j}");
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("v/hydrostatic/run/summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(s["gpu_reorder"], on, "summary.json");
+    }
+    // The CPU path writes no such field.
+    let dir = tempfile::tempdir().unwrap();
+    validate::run_cases(&["hydrostatic".into()], &opts(dir.path().join("v"), root())).unwrap();
+    let s = std::fs::read_to_string(dir.path().join("v/hydrostatic/run/summary.json")).unwrap();
+    assert!(!s.contains("gpu_reorder"), "{s}");
 }

@@ -105,12 +105,23 @@ pub struct BenchArgs {
     pub reorder: Reorder,
 }
 
-/// `bench --reorder`.
+/// `bench --reorder`, `validate --reorder`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Reorder {
     Auto,
     On,
     Off,
+}
+
+impl Reorder {
+    /// On or off as chosen; None for auto (the solver's default for its adapter).
+    pub fn choice(self) -> Option<bool> {
+        match self {
+            Reorder::Auto => None,
+            Reorder::On => Some(true),
+            Reorder::Off => Some(false),
+        }
+    }
 }
 
 /// `seepsph run`; after `--resume`, the options stored in the run's checkpoint.
@@ -201,6 +212,11 @@ pub struct ValidateArgs {
     /// in the case files).
     #[arg(long, value_parser = seepsph::case::schema::DELTA_FORMS)]
     pub delta_form: Option<String>,
+    /// GPU: put the particles in cell order by phase every 50 steps: auto (on for a
+    /// hardware adapter, off for a software one), on, off; e.g. to validate on a software
+    /// adapter what a hardware one runs.
+    #[arg(long, value_enum, default_value_t = Reorder::Auto)]
+    pub reorder: Reorder,
 }
 
 /// `seepsph render`.

@@ -71,10 +71,8 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 }
             };
             solver.set_look_ahead(!a.no_look_ahead);
-            match a.reorder {
-                super::args::Reorder::Auto => {}
-                super::args::Reorder::On => solver.set_reorder(true),
-                super::args::Reorder::Off => solver.set_reorder(false),
+            if let Some(on) = a.reorder.choice() {
+                solver.set_reorder(on);
             }
             let measured = seepsph::bench::measure(solver.as_mut(), &params, dx, n, steps)
                 .and_then(|mut r| {

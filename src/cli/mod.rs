@@ -83,6 +83,15 @@ pub fn adapters(a: AdaptersArgs) -> ExitCode {
 /// `seepsph validate`: the cases run and compared, the table printed, validation.json.
 pub fn validate(a: ValidateArgs) -> ExitCode {
     use seepsph::validate;
+    if a.backend == seepsph::backend::Backend::Cpu && a.reorder.choice().is_some() {
+        eprintln!(
+            "error: `--reorder` = {:?} applies to the GPU path: with `--backend cpu` it would \
+             change nothing (the CPU path always keeps its particles in cell order); leave it \
+             out, or use `--backend gpu` or `auto`",
+            a.reorder
+        );
+        return ExitCode::from(2);
+    }
     let opts = validate::Options {
         backend: a.backend,
         gpu: a.gpu.options(),
@@ -95,6 +104,7 @@ pub fn validate(a: ValidateArgs) -> ExitCode {
         cfl: a.cfl,
         soil_gradient: a.soil_gradient,
         delta_form: a.delta_form,
+        reorder: a.reorder.choice(),
     };
     match validate::run_cases(&a.names, &opts) {
         Ok(r) => {

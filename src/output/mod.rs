@@ -225,6 +225,10 @@ pub struct Summary {
     pub set: Vec<String>,
     pub backend: String,
     pub adapter: Adapter,
+    /// GPU only: whether the particles were put in cell order by phase every 50 steps
+    /// (`gpu::reorder`; on for a hardware adapter, off for a software one, unless chosen).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_reorder: Option<bool>,
     pub threads: usize,
     pub particles: Counts,
     pub dx: f64,

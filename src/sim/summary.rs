@@ -32,6 +32,7 @@ pub(super) fn summary(
         set: opts.set.clone(),
         backend: solver.backend().to_string(),
         adapter: solver.adapter(),
+        gpu_reorder: solver.reorders(),
         threads: rayon::current_num_threads(),
         particles: ended.particles.clone(),
         dx: case.resolution.dx,

@@ -103,6 +103,9 @@ impl Ctx<'_> {
         let params = setup.params;
         let mut solver =
             crate::backend::make_solver(self.opts.backend, &self.opts.gpu, params, setup.state)?;
+        if let Some(on) = self.opts.reorder {
+            solver.set_reorder(on);
+        }
         let dir = self.dir.join(sub);
         let result = {
             let mut wrapped = Sampled {
@@ -129,6 +132,7 @@ impl Ctx<'_> {
             wall_s: s.wall_s,
             backend: s.backend.clone(),
             adapter: s.adapter.name.clone(),
+            gpu_reorder: s.gpu_reorder,
             status: s.status.clone(),
         };
         if let Some(e) = &result.error {
@@ -198,5 +202,17 @@ impl Solver for Sampled<'_, '_> {
     }
     fn pass_times(&mut self, reps: u32) -> Result<Vec<f64>, StepError> {
         self.inner.pass_times(reps)
+    }
+    fn reorders(&self) -> Option<bool> {
+        self.inner.reorders()
+    }
+    fn set_reorder(&mut self, on: bool) {
+        self.inner.set_reorder(on)
+    }
+    fn batch_stats(&self) -> Option<crate::solver::BatchStats> {
+        self.inner.batch_stats()
+    }
+    fn set_look_ahead(&mut self, on: bool) {
+        self.inner.set_look_ahead(on)
     }
 }

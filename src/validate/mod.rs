@@ -53,6 +53,9 @@ pub struct Options {
     pub soil_gradient: Option<String>,
     /// `--delta-form`: every case's `water.delta_form` set to this (None: as in the files).
     pub delta_form: Option<String>,
+    /// `--reorder`: the GPU's reorder into cell order by phase forced on or off (None: on
+    /// for a hardware adapter, off for a software one; `gpu::solver::GpuSolver::set_reorder`).
+    pub reorder: Option<bool>,
 }
 
 type CaseFn = fn(&Ctx) -> Result<CaseOutcome, String>;

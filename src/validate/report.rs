@@ -90,6 +90,9 @@ pub struct RunInfo {
     pub wall_s: f64,
     pub backend: String,
     pub adapter: String,
+    /// GPU only: whether the run put its particles in cell order by phase (`--reorder`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_reorder: Option<bool>,
     pub status: String,
 }
 
