@@ -297,17 +297,20 @@ fn scan_matches_cpu_for_any_length() {
             wg * wg + 1,
             300_001,
         ];
+        let run = |plan: &seepsph::gpu::scan::ScanPlan| {
+            let mut enc = device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                scan.encode(&mut pass, plan);
+            }
+            queue.submit([enc.finish()]);
+        };
         for &len in &lens {
             let count: Vec<u32> = (0..len).map(|_| (r.next() * 40.0) as u32).collect();
             let src = storage_init(device, "count", &count);
             let dst = storage_buffer(device, "start", (len as u64 + 1) * 4);
             let plan = scan.plan(device, &src, len, &dst, len + 1);
-            let mut enc = device.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                scan.encode(&mut pass, &plan);
-            }
-            queue.submit([enc.finish()]);
+            run(&plan);
             let got: Vec<u32> = rb.read(device, queue, &dst, len as usize + 1);
             let mut want = Vec::new();
             seepsph::cpu::grid::exclusive_scan(&count, &mut want);
@@ -319,12 +322,7 @@ fn scan_matches_cpu_for_any_length() {
             // The grid's plan: the last add left to the consumer (scatter_atomic).
             let local = storage_buffer(device, "local start", (len as u64 + 1) * 4);
             let plan = scan.plan_leaving_last_add(device, &src, len, &local, len + 1);
-            let mut enc = device.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                scan.encode(&mut pass, &plan);
-            }
-            queue.submit([enc.finish()]);
+            run(&plan);
             let local: Vec<u32> = rb.read(device, queue, &local, len as usize + 1);
             let blocks = (len + 1).div_ceil(wg) as usize;
             let block_start: Vec<u32> = rb.read(device, queue, plan.block_start().unwrap(), blocks);

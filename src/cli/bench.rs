@@ -90,20 +90,22 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 });
             match measured {
                 Ok(r) => {
-                    let host = match (r.host_record_us_per_step, r.batches_ahead_share) {
-                        (Some(us), Some(ahead)) => {
-                            format!(
-                                "; reorder {}; {:.2} dispatches per step; the host recorded \
-                             {us:.1} us per step, {:.0} % of the batches ahead",
-                                if r.gpu_reorder == Some(true) {
-                                    "on"
-                                } else {
-                                    "off"
-                                },
-                                r.dispatches_per_step.unwrap_or(f64::NAN),
-                                ahead * 100.0
-                            )
-                        }
+                    let gpu = (
+                        r.host_record_us_per_step,
+                        r.batches_ahead_share,
+                        r.dispatches_per_step,
+                    );
+                    let host = match gpu {
+                        (Some(us), Some(ahead), Some(dispatches)) => format!(
+                            "; reorder {}; {dispatches:.2} dispatches per step; the host \
+                             recorded {us:.1} us per step, {:.0} % of the batches ahead",
+                            if r.gpu_reorder == Some(true) {
+                                "on"
+                            } else {
+                                "off"
+                            },
+                            ahead * 100.0
+                        ),
                         _ => String::new(),
                     };
                     eprintln!(

@@ -20,11 +20,7 @@ pub(super) fn staging_buffers(device: &wgpu::Device) -> [wgpu::Buffer; 2] {
     assert!(FLOW_OFFSET + std::mem::size_of::<InflowState>() as u64 <= STAGING_BYTES);
     [0, 1].map(|k| {
         device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(if k == 0 {
-                "batch clock 0"
-            } else {
-                "batch clock 1"
-            }),
+            label: Some(["batch clock 0", "batch clock 1"][k]),
             size: STAGING_BYTES,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
