@@ -1221,7 +1221,8 @@ fn close_output_times_record_few_steps_past_them() {
 
 /// `bench --backend gpu` reports the reorder setting and the batches: with `--reorder on`
 /// and 150 steps (three batches) some batches go ahead and the host's recording time is
-/// counted; with `--no-look-ahead` none goes ahead; `--reorder off` says so.
+/// counted; with `--no-look-ahead` none goes ahead; `--reorder off` says so. Its table's
+/// GPU row ends with the dispatches per step and the cost model's bytes per particle-step.
 #[test]
 fn cli_bench_reports_the_reorder_and_the_look_ahead() {
     let dir = tempfile::tempdir().unwrap();
@@ -1238,7 +1239,31 @@ fn cli_bench_reports_the_reorder_and_the_look_ahead() {
         assert!(out.status.success(), "{}", describe(&out));
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        results.push(v["results"][0].clone());
+        // Without --passes too, the cost model's bytes per particle-step end the GPU row,
+        // after the dispatches recorded per step.
+        let r = &v["results"][0];
+        let cost = &r["cost"];
+        let bytes = format!(
+            "{:.0}/{:.0}",
+            cost["streamed_bytes"]
+                .as_f64()
+                .expect("results[0].cost without --passes"),
+            cost["cached_bytes"].as_f64().unwrap()
+        );
+        let dispatches = format!("{:.1}", r["dispatches_per_step"].as_f64().unwrap());
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let row: Vec<&str> = stdout
+            .lines()
+            .find(|l| l.starts_with("gpu "))
+            .expect("the GPU row")
+            .split_whitespace()
+            .collect();
+        assert_eq!(
+            row[row.len() - 2..],
+            [dispatches.as_str(), bytes.as_str()],
+            "{stdout}"
+        );
+        results.push(r.clone());
     }
     let (on, off) = (&results[0], &results[1]);
     assert_eq!(on["gpu_reorder"], true, "{on}");

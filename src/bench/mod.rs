@@ -226,10 +226,12 @@ pub fn growth_lines(g: &[Growth]) -> String {
         .collect()
 }
 
-/// The table `bench` prints: one row per run, and the GPU/CPU ratio of each resolution.
+/// The table `bench` prints: one row per run, the GPU/CPU ratio of each resolution and, on
+/// GPU rows, the dispatches recorded per step and the cost model's bytes per particle-step
+/// (streamed / cached bound, `cost::model`).
 pub fn table(results: &[BenchResult]) -> String {
     let mut out = format!(
-        "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9} {:>15} {:>9}\n",
+        "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9} {:>15} {:>9} {:>8} {:>11}\n",
         "back",
         "adapter",
         "dx",
@@ -238,7 +240,9 @@ pub fn table(results: &[BenchResult]) -> String {
         "F/stp",
         "wall s",
         "particle-steps/s",
-        "gpu/cpu"
+        "gpu/cpu",
+        "disp/stp",
+        "B/p-step"
     );
     for r in results {
         let cpu = results
@@ -249,10 +253,17 @@ pub fn table(results: &[BenchResult]) -> String {
             ("gpu", Some(c)) => format!("{:.2}", r.particle_steps_per_s / c),
             _ => "-".into(),
         };
+        let dispatches = r
+            .dispatches_per_step
+            .map_or_else(|| "-".into(), |d| format!("{d:.1}"));
+        let bytes = match (r.backend.as_str(), &r.cost) {
+            ("gpu", Some(c)) => format!("{:.0}/{:.0}", c.streamed_bytes, c.cached_bytes),
+            _ => "-".into(),
+        };
         let mut name = r.adapter.clone();
         name.truncate(44);
         out += &format!(
-            "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9.3} {:>15.4e} {:>9}\n",
+            "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9.3} {:>15.4e} {:>9} {:>8} {:>11}\n",
             r.backend,
             name,
             r.dx,
@@ -261,7 +272,9 @@ pub fn table(results: &[BenchResult]) -> String {
             r.force_evaluations_per_step,
             r.wall_s,
             r.particle_steps_per_s,
-            ratio
+            ratio,
+            dispatches,
+            bytes
         );
     }
     out
@@ -324,6 +337,31 @@ mod tests {
             dispatches_per_step: None,
             gpu_reorder: None,
         }
+    }
+
+    #[test]
+    fn table_gives_the_gpu_rows_their_dispatches_and_bytes() {
+        // The GPU row: the dispatches as recorded and the model's two bounds; the CPU row,
+        // which has neither, dashes (the model is of the GPU bindings).
+        use bytemuck::Zeroable;
+        let mut cost = cost::model(&Default::default(), &crate::physics::Params::zeroed());
+        (cost.streamed_bytes, cost.cached_bytes) = (6975.4, 804.2);
+        let mut gpu = run("gpu", 20_000, 1.0);
+        (gpu.dispatches_per_step, gpu.cost) = (Some(18.0), Some(cost.clone()));
+        let mut cpu = run("cpu", 20_000, 0.2);
+        cpu.cost = Some(cost);
+        let t = table(&[gpu, cpu]);
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[0].ends_with("gpu/cpu disp/stp    B/p-step"), "{t}");
+        let last_two = |k: usize| {
+            lines[k]
+                .split_whitespace()
+                .rev()
+                .take(2)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(last_two(1), ["6975/804", "18.0"], "{t}");
+        assert_eq!(last_two(2), ["-", "-"], "{t}");
     }
 
     #[test]

@@ -50,15 +50,16 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 return ExitCode::from(2);
             }
         };
-        // The cost model from the neighbour counts of the state the bench starts from.
-        let cost = passes.then(|| {
+        // The cost model from the neighbour counts of the state the bench starts from: its
+        // bytes per particle-step are a column of the table, its passes `--passes`' table.
+        let cost = {
             let setup = sim::setup(&c);
             let mut grid = seepsph::solver::grid::Grid::default();
             let st = &setup.state;
             grid.build(&st.pos, &st.kind, &setup.params);
             let census = grid.census(&st.pos, &st.kind, &setup.params);
             seepsph::bench::cost::model(&census, &setup.params)
-        });
+        };
         for &b in &backends {
             let setup = sim::setup(&c);
             let n = setup.state.len();
@@ -76,6 +77,7 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
             }
             let measured = seepsph::bench::measure(solver.as_mut(), &params, dx, n, steps)
                 .and_then(|mut r| {
+                    r.cost = Some(cost.clone());
                     if passes {
                         let step_s = r.wall_s / r.steps.max(1) as f64;
                         r.passes = seepsph::bench::pass_times(
@@ -84,7 +86,6 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                             seepsph::bench::PASS_REPS,
                             step_s,
                         )?;
-                        r.cost = cost.clone();
                     }
                     Ok(r)
                 });
