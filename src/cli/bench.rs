@@ -50,21 +50,20 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                 return ExitCode::from(2);
             }
         };
+        // One setup per dx, every backend starting from a copy of its state.
+        let setup = sim::setup(&c);
+        let (params, n) = (setup.params, setup.state.len());
         // The cost model from the neighbour counts of the state the bench starts from: its
         // bytes per particle-step are a column of the table, its passes `--passes`' table.
         let cost = {
-            let setup = sim::setup(&c);
             let mut grid = seepsph::solver::grid::Grid::default();
             let st = &setup.state;
-            grid.build(&st.pos, &st.kind, &setup.params);
-            let census = grid.census(&st.pos, &st.kind, &setup.params);
-            seepsph::bench::cost::model(&census, &setup.params)
+            grid.build(&st.pos, &st.kind, &params);
+            let census = grid.census(&st.pos, &st.kind, &params);
+            seepsph::bench::cost::model(&census, &params)
         };
         for &b in &backends {
-            let setup = sim::setup(&c);
-            let n = setup.state.len();
-            let params = setup.params;
-            let mut solver = match make_solver(b, &gpu.options(), setup.params, setup.state) {
+            let mut solver = match make_solver(b, &gpu.options(), params, setup.state.clone()) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
