@@ -108,6 +108,48 @@ fn every_composed_shader_validates() {
     }
 }
 
+/// The device asks for `STORAGE_BUFFERS_NEEDED` storage buffers per shader stage
+/// (`gpu::context::required_limits`) and refuses an adapter with fewer: no entry point may
+/// bind more (its pipeline would fail on an adapter at that limit), and the widest binds
+/// exactly that many (so no adapter is refused for buffers no pass binds).
+#[test]
+fn the_widest_pass_binds_the_storage_buffers_the_device_asks_for() {
+    use seepsph::gpu::context::STORAGE_BUFFERS_NEEDED;
+    let mut widest = (0, String::new());
+    for (name, src) in shader::all_composed() {
+        let module = parse(name, &src);
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap();
+        for (k, ep) in module.entry_points.iter().enumerate() {
+            let uses = info.get_entry_point(k);
+            let n = module
+                .global_variables
+                .iter()
+                .filter(|(h, g)| {
+                    matches!(g.space, naga::AddressSpace::Storage { .. }) && !uses[*h].is_empty()
+                })
+                .count() as u32;
+            assert!(
+                n <= STORAGE_BUFFERS_NEEDED,
+                "{name} {}: {n} storage buffers, the device asks for {STORAGE_BUFFERS_NEEDED}",
+                ep.name
+            );
+            if n > widest.0 {
+                widest = (n, format!("{name} {}", ep.name));
+            }
+        }
+    }
+    assert_eq!(
+        widest.0, STORAGE_BUFFERS_NEEDED,
+        "the widest pass: {}",
+        widest.1
+    );
+}
+
 #[test]
 fn params_layout_matches_rust() {
     let rust = params_rust();

@@ -54,7 +54,8 @@ pub enum GpuError {
 
 /// Bytes of the widest per-particle buffer (stress, velocity gradient: vec4<f32>).
 pub const BYTES_PER_PARTICLE_MAX: u64 = 16;
-/// Storage buffers the widest pass binds (density: 10).
+/// Storage buffers the widest passes bind (momentum and integrate: 16; tests/gpu_layout.rs
+/// `the_widest_pass_binds_the_storage_buffers_the_device_asks_for`).
 pub const STORAGE_BUFFERS_NEEDED: u32 = super::integrate::INTEGRATE_STORAGE_BUFFERS;
 
 /// What the device must hold: sizes the requested limits.
