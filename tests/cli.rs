@@ -1021,6 +1021,86 @@ fn bench_json_has_the_documented_fields_and_passes() {
     assert!(proj[0].as_f64().unwrap() > 0.0 && proj[1].as_f64() > proj[0].as_f64());
 }
 
+/// `bench --threads 1,2`: the CPU path once per thread count, each run's `threads` in the
+/// JSON and its adapter, one cost-growth fit per count and the scaling line per dx; a count
+/// of 0 refused with exit 2 and nothing written.
+#[test]
+fn bench_runs_the_cpu_path_at_each_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let args = |threads: &str| {
+        let j = json.to_str().unwrap().to_string();
+        let v = [
+            "bench",
+            "--case",
+            "cases/hydrostatic.toml",
+            "--dx",
+            "0.02,0.01",
+        ];
+        let mut v: Vec<String> = v.iter().map(|s| s.to_string()).collect();
+        for extra in [
+            "--steps",
+            "3",
+            "--backend",
+            "cpu",
+            "--threads",
+            threads,
+            "--json",
+            &j,
+        ] {
+            v.push(extra.into());
+        }
+        v
+    };
+    let run = |threads: &str| {
+        let a = args(threads);
+        seepsph(&a.iter().map(|s| s.as_str()).collect::<Vec<_>>())
+    };
+    let out = run("0");
+    assert_code(&out, 2, "--threads 0");
+    assert!(
+        text(&out.stderr).contains("`--threads` = 0"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(!json.exists(), "--threads 0 wrote {}", json.display());
+    let out = run("1,2");
+    assert!(out.status.success(), "bench failed: {}", text(&out.stderr));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let runs: Vec<(u64, String)> = v["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["threads"].as_u64().unwrap(),
+                r["adapter"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    assert_eq!(runs.len(), 4, "{v}");
+    for (k, (threads, adapter)) in runs.iter().enumerate() {
+        assert_eq!(*threads, 1 + k as u64 % 2, "{v}");
+        assert!(
+            adapter.contains(&format!("rayon, {threads} threads")),
+            "{adapter}"
+        );
+    }
+    let growth: Vec<u64> = v["growth"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["threads"].as_u64().unwrap())
+        .collect();
+    assert_eq!(growth, [1, 2], "{v}");
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("cost growth cpu (1 thread): "), "{stdout}");
+    for dx in ["0.02", "0.01"] {
+        let line = format!("thread scaling cpu at dx = {dx}: 1 thread -> 2 threads: ");
+        assert!(stdout.contains(&line), "{stdout}");
+    }
+}
+
 /// With the implicit drag `bench --passes` times the drag pass after momentum, twice per
 /// predictor-corrector step.
 #[test]

@@ -9,6 +9,9 @@ use serde::Serialize;
 use std::time::Instant;
 
 pub mod cost;
+mod report;
+
+pub use report::{growth_lines, pass_table, table, thread_scaling_lines};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResult {
@@ -46,6 +49,9 @@ pub struct BenchResult {
     /// GPU only: whether the particles were put in cell order by phase (`--reorder`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_reorder: Option<bool>,
+    /// CPU only: the threads of the pool the run ran in (`--threads`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
 }
 
 /// One pass of a step timed alone on the state the timed steps left.
@@ -149,6 +155,7 @@ pub fn measure(
         batches_ahead_share: batches.map(|b| b.1),
         dispatches_per_step: batches.map(|b| b.2),
         gpu_reorder: solver.reorders(),
+        threads: (solver.backend() == "cpu").then(rayon::current_num_threads),
     })
 }
 
@@ -166,6 +173,9 @@ pub fn case_at(case: &CaseFile, dx: f64) -> Result<CaseFile, crate::case::CaseEr
 #[derive(Debug, Clone, Serialize)]
 pub struct Growth {
     pub backend: String,
+    /// CPU only: the threads of its runs (one fit per thread count).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
     pub exponent: f64,
     pub resolutions: usize,
     pub particles_min: usize,
@@ -174,18 +184,20 @@ pub struct Growth {
 
 /// The cost growth of each backend with runs at two or more particle counts.
 pub fn growth(results: &[BenchResult]) -> Vec<Growth> {
-    let mut backends: Vec<&str> = Vec::new();
+    let mut series: Vec<(&str, Option<usize>)> = Vec::new();
     for r in results {
-        if !backends.contains(&r.backend.as_str()) {
-            backends.push(&r.backend);
+        if !series.contains(&(r.backend.as_str(), r.threads)) {
+            series.push((&r.backend, r.threads));
         }
     }
-    backends
+    let several_threads = series.iter().filter(|s| s.1.is_some()).count() > 1;
+    series
         .into_iter()
-        .filter_map(|b| {
+        .filter_map(|(b, threads)| {
+            let of = |r: &&BenchResult| r.backend == b && r.threads == threads;
             let pts: Vec<(f64, f64)> = results
                 .iter()
-                .filter(|r| r.backend == b && r.steps > 0 && r.particles > 0)
+                .filter(|r| of(r) && r.steps > 0 && r.particles > 0)
                 .map(|r| {
                     let per_step = r.wall_s / r.steps as f64;
                     ((r.particles as f64).ln(), per_step.ln())
@@ -198,12 +210,10 @@ pub fn growth(results: &[BenchResult]) -> Vec<Growth> {
             let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
             // At least two distinct particle counts (sxx > 0) to fit a slope.
             (pts.len() >= 2 && sxx > 1e-12).then(|| {
-                let counts = results
-                    .iter()
-                    .filter(|r| r.backend == b)
-                    .map(|r| r.particles);
+                let counts = results.iter().filter(of).map(|r| r.particles);
                 Growth {
                     backend: b.into(),
+                    threads: threads.filter(|_| several_threads),
                     exponent: sxy / sxx,
                     resolutions: pts.len(),
                     particles_min: counts.clone().min().unwrap_or(0),
@@ -214,111 +224,11 @@ pub fn growth(results: &[BenchResult]) -> Vec<Growth> {
         .collect()
 }
 
-/// The lines `bench` prints under its table for `growth`.
-pub fn growth_lines(g: &[Growth]) -> String {
-    g.iter()
-        .map(|g| {
-            format!(
-                "cost growth {}: time per step ∝ N^{:.3} over {} runs, {} to {} particles\n",
-                g.backend, g.exponent, g.resolutions, g.particles_min, g.particles_max
-            )
-        })
-        .collect()
-}
-
-/// The table `bench` prints: one row per run, the GPU/CPU ratio of each resolution and, on
-/// GPU rows, the dispatches recorded per step and the cost model's bytes per particle-step
-/// (streamed / cached bound, `cost::model`).
-pub fn table(results: &[BenchResult]) -> String {
-    let mut out = format!(
-        "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9} {:>15} {:>9} {:>8} {:>11}\n",
-        "back",
-        "adapter",
-        "dx",
-        "particles",
-        "steps",
-        "F/stp",
-        "wall s",
-        "particle-steps/s",
-        "gpu/cpu",
-        "disp/stp",
-        "B/p-step"
-    );
-    for r in results {
-        let cpu = results
-            .iter()
-            .find(|c| c.backend == "cpu" && c.dx == r.dx)
-            .map(|c| c.particle_steps_per_s);
-        let ratio = match (r.backend.as_str(), cpu) {
-            ("gpu", Some(c)) => format!("{:.2}", r.particle_steps_per_s / c),
-            _ => "-".into(),
-        };
-        let dispatches = r
-            .dispatches_per_step
-            .map_or_else(|| "-".into(), |d| format!("{d:.1}"));
-        let bytes = match (r.backend.as_str(), &r.cost) {
-            ("gpu", Some(c)) => format!("{:.0}/{:.0}", c.streamed_bytes, c.cached_bytes),
-            _ => "-".into(),
-        };
-        let mut name = r.adapter.clone();
-        name.truncate(44);
-        out += &format!(
-            "{:<5} {:<44} {:>8} {:>9} {:>6} {:>5} {:>9.3} {:>15.4e} {:>9} {:>8} {:>11}\n",
-            r.backend,
-            name,
-            r.dx,
-            r.particles,
-            r.steps,
-            r.force_evaluations_per_step,
-            r.wall_s,
-            r.particle_steps_per_s,
-            ratio,
-            dispatches,
-            bytes
-        );
-    }
-    out
-}
-
-/// The `--passes` table: ms per call of each pass, its share of a step, and the GPU's time
-/// over the CPU's for the same pass and dx.
-pub fn pass_table(results: &[BenchResult]) -> String {
-    let mut out = format!(
-        "{:<5} {:>8} {:<20} {:>10} {:>11} {:>9} {:>9}\n",
-        "back", "dx", "pass", "calls/step", "ms/call", "of step", "gpu/cpu"
-    );
-    for r in results {
-        let cpu = results.iter().find(|c| c.backend == "cpu" && c.dx == r.dx);
-        for p in &r.passes {
-            let ratio = match (r.backend.as_str(), cpu) {
-                ("gpu", Some(c)) => c
-                    .passes
-                    .iter()
-                    .find(|q| q.pass == p.pass)
-                    .map(|q| format!("{:.2}", p.ms_per_call / q.ms_per_call))
-                    .unwrap_or_else(|| "-".into()),
-                _ => "-".into(),
-            };
-            out += &format!(
-                "{:<5} {:>8} {:<20} {:>10} {:>11.3} {:>8.1}% {:>9}\n",
-                r.backend,
-                r.dx,
-                p.pass,
-                p.calls_per_step,
-                p.ms_per_call,
-                100.0 * p.share_of_step,
-                ratio
-            );
-        }
-    }
-    out
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn run(backend: &str, particles: usize, wall_s: f64) -> BenchResult {
+    pub(crate) fn run(backend: &str, particles: usize, wall_s: f64) -> BenchResult {
         BenchResult {
             backend: backend.into(),
             adapter: String::new(),
@@ -336,32 +246,8 @@ mod tests {
             batches_ahead_share: None,
             dispatches_per_step: None,
             gpu_reorder: None,
+            threads: None,
         }
-    }
-
-    #[test]
-    fn table_gives_the_gpu_rows_their_dispatches_and_bytes() {
-        // The GPU row: the dispatches as recorded and the model's two bounds; the CPU row,
-        // which has neither, dashes (the model is of the GPU bindings).
-        use bytemuck::Zeroable;
-        let mut cost = cost::model(&Default::default(), &crate::physics::Params::zeroed());
-        (cost.streamed_bytes, cost.cached_bytes) = (6975.4, 804.2);
-        let mut gpu = run("gpu", 20_000, 1.0);
-        (gpu.dispatches_per_step, gpu.cost) = (Some(18.0), Some(cost.clone()));
-        let mut cpu = run("cpu", 20_000, 0.2);
-        cpu.cost = Some(cost);
-        let t = table(&[gpu, cpu]);
-        let lines: Vec<&str> = t.lines().collect();
-        assert!(lines[0].ends_with("gpu/cpu disp/stp    B/p-step"), "{t}");
-        let last_two = |k: usize| {
-            lines[k]
-                .split_whitespace()
-                .rev()
-                .take(2)
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(last_two(1), ["6975/804", "18.0"], "{t}");
-        assert_eq!(last_two(2), ["-", "-"], "{t}");
     }
 
     #[test]

@@ -103,6 +103,10 @@ pub struct BenchArgs {
     /// hardware adapter, off for a software one), on, off.
     #[arg(long, value_enum, default_value_t = Reorder::Auto)]
     pub reorder: Reorder,
+    /// CPU threads, comma separated: the CPU path runs once per count (default: all cores;
+    /// RAYON_NUM_THREADS also works).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub threads: Vec<usize>,
 }
 
 /// `bench --reorder`, `validate --reorder`.

@@ -2,7 +2,7 @@
 //! resolutions (`seepsph::bench`), as a table, and as JSON with `--json`.
 
 use super::args::BenchArgs;
-use seepsph::backend::{choose, make_solver};
+use seepsph::backend::{choose, make_solver, Backend};
 use seepsph::case;
 use seepsph::sim;
 use std::process::ExitCode;
@@ -24,6 +24,32 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
         eprintln!("error: `--steps` = 0: must be at least 1");
         return ExitCode::from(2);
     }
+    if a.threads.contains(&0) {
+        eprintln!("error: `--threads` = 0: must be at least 1");
+        return ExitCode::from(2);
+    }
+    // The CPU path's thread pools, one per `--threads` count (none: the global pool).
+    let pools: Vec<Option<rayon::ThreadPool>> = if a.threads.is_empty() {
+        vec![None]
+    } else {
+        match a
+            .threads
+            .iter()
+            .map(|&n| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map(Some)
+            })
+            .collect::<Result<_, _>>()
+        {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: starting the CPU threads of `--threads`: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    };
     // Each backend chosen once (the adapter checked, `auto` off a software adapter).
     let backends: Vec<_> = match backends
         .iter()
@@ -52,7 +78,7 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
         };
         // One setup per dx, every backend starting from a copy of its state.
         let setup = sim::setup(&c);
-        let (params, n) = (setup.params, setup.state.len());
+        let params = setup.params;
         // The cost model from the neighbour counts of the state the bench starts from: its
         // bytes per particle-step are a column of the table, its passes `--passes`' table.
         let cost = {
@@ -62,32 +88,23 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
             let census = grid.census(&st.pos, &st.kind, &params);
             seepsph::bench::cost::model(&census, &params)
         };
-        for &b in &backends {
-            let mut solver = match make_solver(b, &gpu.options(), params, setup.state.clone()) {
-                Ok(s) => s,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
+        // Each backend once, the CPU path once per thread pool.
+        let runs = backends.iter().flat_map(|&b| {
+            let pools = if b == Backend::Cpu {
+                &pools[..]
+            } else {
+                &pools[..1]
             };
-            solver.set_look_ahead(!a.no_look_ahead);
-            if let Some(on) = a.reorder.choice() {
-                solver.set_reorder(on);
-            }
-            let measured = seepsph::bench::measure(solver.as_mut(), &params, dx, n, steps)
-                .and_then(|mut r| {
-                    r.cost = Some(cost.clone());
-                    if passes {
-                        let step_s = r.wall_s / r.steps.max(1) as f64;
-                        r.passes = seepsph::bench::pass_times(
-                            solver.as_mut(),
-                            &params,
-                            seepsph::bench::PASS_REPS,
-                            step_s,
-                        )?;
-                    }
-                    Ok(r)
-                });
+            pools
+                .iter()
+                .map(move |pool| (b, pool.as_ref().filter(|_| b == Backend::Cpu)))
+        });
+        for (b, pool) in runs {
+            let run = || one_run(a, b, &setup, dx, &cost);
+            let measured = match pool {
+                Some(pool) => pool.install(run),
+                None => run(),
+            };
             match measured {
                 Ok(r) => {
                     let gpu = (
@@ -108,15 +125,18 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
                         ),
                         _ => String::new(),
                     };
+                    let threads = r
+                        .threads
+                        .map_or_else(String::new, |t| format!(", {t} threads"));
                     eprintln!(
-                        "{} dx = {dx}: {:.4e} particle-steps/s{host}",
+                        "{}{threads} dx = {dx}: {:.4e} particle-steps/s{host}",
                         r.backend, r.particle_steps_per_s
                     );
                     results.push(r)
                 }
-                Err(e) => {
-                    eprintln!("error: bench run failed: {e}");
-                    return ExitCode::from(1);
+                Err((code, e)) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(code);
                 }
             }
         }
@@ -124,6 +144,7 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
     print!("{}", seepsph::bench::table(&results));
     let growth = seepsph::bench::growth(&results);
     print!("{}", seepsph::bench::growth_lines(&growth));
+    print!("{}", seepsph::bench::thread_scaling_lines(&results));
     if passes {
         print!("\n{}", seepsph::bench::pass_table(&results));
         let mut shown = Vec::new();
@@ -143,4 +164,33 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+/// One bench run of backend `b` from a copy of `setup`'s state (in the caller's thread
+/// pool: the CPU path's threads), or the exit code and message of its failure.
+fn one_run(
+    a: &BenchArgs,
+    b: Backend,
+    setup: &sim::Setup,
+    dx: f64,
+    cost: &seepsph::bench::cost::Cost,
+) -> Result<seepsph::bench::BenchResult, (u8, String)> {
+    let (params, n) = (setup.params, setup.state.len());
+    let mut solver =
+        make_solver(b, &a.gpu.options(), params, setup.state.clone()).map_err(|e| (2, e))?;
+    solver.set_look_ahead(!a.no_look_ahead);
+    if let Some(on) = a.reorder.choice() {
+        solver.set_reorder(on);
+    }
+    let failed = |e: seepsph::solver::StepError| (1, format!("bench run failed: {e}"));
+    let mut r =
+        seepsph::bench::measure(solver.as_mut(), &params, dx, n, a.steps).map_err(failed)?;
+    r.cost = Some(cost.clone());
+    if a.passes {
+        let step_s = r.wall_s / r.steps.max(1) as f64;
+        r.passes =
+            seepsph::bench::pass_times(solver.as_mut(), &params, seepsph::bench::PASS_REPS, step_s)
+                .map_err(failed)?;
+    }
+    Ok(r)
 }
