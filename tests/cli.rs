@@ -1022,39 +1022,24 @@ fn bench_json_has_the_documented_fields_and_passes() {
 }
 
 /// `bench --threads 1,2`: the CPU path once per thread count, each run's `threads` in the
-/// JSON and its adapter, one cost-growth fit per count and the scaling line per dx; a count
-/// of 0 refused with exit 2 and nothing written.
+/// JSON and its adapter, one cost-growth fit per count, the scaling line per dx and the
+/// count on each CPU row of the pass table; a count of 0 refused with exit 2 and nothing
+/// written.
 #[test]
 fn bench_runs_the_cpu_path_at_each_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("bench.json");
-    let args = |threads: &str| {
-        let j = json.to_str().unwrap().to_string();
-        let v = [
+    let run = |threads: &str| {
+        let j = json.to_str().unwrap();
+        let case = [
             "bench",
             "--case",
             "cases/hydrostatic.toml",
             "--dx",
             "0.02,0.01",
         ];
-        let mut v: Vec<String> = v.iter().map(|s| s.to_string()).collect();
-        for extra in [
-            "--steps",
-            "3",
-            "--backend",
-            "cpu",
-            "--threads",
-            threads,
-            "--json",
-            &j,
-        ] {
-            v.push(extra.into());
-        }
-        v
-    };
-    let run = |threads: &str| {
-        let a = args(threads);
-        seepsph(&a.iter().map(|s| s.as_str()).collect::<Vec<_>>())
+        let cpu = ["--steps", "3", "--backend", "cpu", "--passes", "--json", j];
+        seepsph(&[&case[..], &cpu, &["--threads", threads]].concat())
     };
     let out = run("0");
     assert_code(&out, 2, "--threads 0");
@@ -1098,6 +1083,11 @@ fn bench_runs_the_cpu_path_at_each_thread_count() {
     for dx in ["0.02", "0.01"] {
         let line = format!("thread scaling cpu at dx = {dx}: 1 thread -> 2 threads: ");
         assert!(stdout.contains(&line), "{stdout}");
+        // The pass table's CPU rows say their thread count.
+        for label in ["cpu/1", "cpu/2"] {
+            let row = format!("{label:<5} {dx:>8} grid ");
+            assert!(stdout.contains(&row), "no `{row}` in\n{stdout}");
+        }
     }
 }
 

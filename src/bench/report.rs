@@ -121,8 +121,16 @@ pub fn pass_table(results: &[BenchResult]) -> String {
         "{:<5} {:>8} {:<20} {:>10} {:>11} {:>9} {:>9}\n",
         "back", "dx", "pass", "calls/step", "ms/call", "of step", "gpu/cpu"
     );
+    // With runs at several thread counts each CPU row says its count: cpu/1, cpu/2.
+    let mut counts: Vec<usize> = results.iter().filter_map(|r| r.threads).collect();
+    counts.sort_unstable();
+    counts.dedup();
     for r in results {
         let cpu = reference_cpu(results, r.dx);
+        let backend = match r.threads {
+            Some(t) if counts.len() > 1 => format!("{}/{t}", r.backend),
+            _ => r.backend.clone(),
+        };
         for p in &r.passes {
             let ratio = match (r.backend.as_str(), cpu) {
                 ("gpu", Some(c)) => c
@@ -135,7 +143,7 @@ pub fn pass_table(results: &[BenchResult]) -> String {
             };
             out += &format!(
                 "{:<5} {:>8} {:<20} {:>10} {:>11.3} {:>8.1}% {:>9}\n",
-                r.backend,
+                backend,
                 r.dx,
                 p.pass,
                 p.calls_per_step,
