@@ -1024,7 +1024,7 @@ fn bench_json_has_the_documented_fields_and_passes() {
 /// `bench --threads 1,2`: the CPU path once per thread count, each run's `threads` in the
 /// JSON and its adapter, one cost-growth fit per count, the scaling line per dx and the
 /// count on each CPU row of the pass table; a count of 0 refused with exit 2 and nothing
-/// written.
+/// written, and `--threads` with only the GPU (`--reorder` with only the CPU) refused.
 #[test]
 fn bench_runs_the_cpu_path_at_each_thread_count() {
     let dir = tempfile::tempdir().unwrap();
@@ -1049,6 +1049,16 @@ fn bench_runs_the_cpu_path_at_each_thread_count() {
         text(&out.stderr)
     );
     assert!(!json.exists(), "--threads 0 wrote {}", json.display());
+    // Each path's option refused when only the other path is asked for.
+    let bench = ["bench", "--case", "cases/hydrostatic.toml", "--steps", "3"];
+    for (extra, option) in [
+        (["--backend", "gpu", "--threads", "2"], "`--threads`"),
+        (["--backend", "cpu", "--reorder", "on"], "`--reorder`"),
+    ] {
+        let out = seepsph(&[&bench[..], &extra].concat());
+        assert_code(&out, 2, option);
+        assert!(text(&out.stderr).contains(option), "{}", text(&out.stderr));
+    }
     let out = run("1,2");
     assert!(out.status.success(), "bench failed: {}", text(&out.stderr));
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();

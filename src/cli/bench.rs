@@ -28,6 +28,24 @@ pub fn bench(a: &BenchArgs) -> ExitCode {
         eprintln!("error: `--threads` = 0: must be at least 1");
         return ExitCode::from(2);
     }
+    // Options of one path with only the other asked for would change nothing (as `validate
+    // --reorder` with `--backend cpu`).
+    let only = |path: Backend| backends.iter().all(|&b| b == path);
+    if !a.threads.is_empty() && only(Backend::Gpu) {
+        eprintln!(
+            "error: `--threads` applies to the CPU path: with `--backend gpu` it would change \
+             nothing; leave it out, or add `cpu` to `--backend`"
+        );
+        return ExitCode::from(2);
+    }
+    if a.reorder.choice().is_some() && only(Backend::Cpu) {
+        eprintln!(
+            "error: `--reorder` = {:?} applies to the GPU path: with `--backend cpu` it would \
+             change nothing; leave it out, or add `gpu` to `--backend`",
+            a.reorder
+        );
+        return ExitCode::from(2);
+    }
     // The CPU path's thread pools, one per `--threads` count (none: the global pool).
     let pools: Vec<Option<rayon::ThreadPool>> = if a.threads.is_empty() {
         vec![None]
