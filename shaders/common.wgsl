@@ -10,7 +10,8 @@ struct Params {
     dx: f32,
     grid_x0: f32,
     grid_y0: f32,
-    cell_size: f32,
+    cell_height: f32,
+    cell_width: f32,
     grid_nx: u32,
     grid_ny: u32,
     n_particles: u32,
@@ -109,8 +110,10 @@ const KIND_SEDIMENT: u32 = 6u;
 // cell_of of an idle particle (cpu::grid::NO_CELL).
 const NO_CELL: u32 = 0xffffffffu;
 
-// Cells per kernel support (cpu::grid::CELL_REACH).
+// Rows of cells a gather visits above and below its own, and cells per kernel support along
+// x: the columns it visits either side (solver::grid::CELL_REACH, CELL_SPLIT).
 const CELL_REACH: i32 = 1;
+const CELL_SPLIT: i32 = 3;
 
 // Walls and pile: fixed, impermeable, seen by both phases.
 fn is_boundary(kind: u32) -> bool {
@@ -282,8 +285,8 @@ fn div_floor_rn(a: f32, b: f32) -> i32 {
 
 // Cell coordinates of a position, clamped into the grid (cpu::grid::cell_coords).
 fn cell_coords(x: vec2<f32>, p: Params) -> vec2<i32> {
-    let cx = div_floor_rn(x.x - p.grid_x0, p.cell_size);
-    let cy = div_floor_rn(x.y - p.grid_y0, p.cell_size);
+    let cx = div_floor_rn(x.x - p.grid_x0, p.cell_width);
+    let cy = div_floor_rn(x.y - p.grid_y0, p.cell_height);
     return vec2<i32>(clamp(cx, 0, i32(p.grid_nx) - 1), clamp(cy, 0, i32(p.grid_ny) - 1));
 }
 
@@ -298,8 +301,8 @@ fn row_cells(cc: vec2<i32>, yy: i32, p: Params) -> vec2<u32> {
     let nx = i32(p.grid_nx);
     let row = yy * nx;
     return vec2<u32>(
-        u32(row + max(cc.x - CELL_REACH, 0)),
-        u32(row + min(cc.x + CELL_REACH, nx - 1)) + 1u,
+        u32(row + max(cc.x - CELL_SPLIT, 0)),
+        u32(row + min(cc.x + CELL_SPLIT, nx - 1)) + 1u,
     );
 }
 

@@ -185,14 +185,14 @@ fn grid_matches_cpu_on_degenerate_inputs() {
     let ctx = context();
     let passes = GridPasses::new(&ctx.device);
     let p = sim::setup(&kodaka(0.005)).params;
-    let (x0, y0, h) = (p.grid_x0, p.grid_y0, p.cell_size);
+    let (x0, y0, w, h) = (p.grid_x0, p.grid_y0, p.cell_width, p.cell_height);
     let (nx, ny) = (p.grid_nx as i32, p.grid_ny as i32);
     let mut pos = Vec::new();
-    // Exactly on cell edges (as f32 computes x0 + k h), one ulp either side, and past the
+    // Exactly on cell edges (as f32 computes x0 + k w, y0 + m h), one ulp either side, and past the
     // grid on every side (clamped into the border cells).
     for k in -2..=nx + 2 {
         for m in [-2, 0, 1, 7, ny / 2, ny, ny + 3] {
-            let x = x0 + k as f32 * h;
+            let x = x0 + k as f32 * w;
             let y = y0 + m as f32 * h;
             for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
                 let xx = if dx > 0.0 {
@@ -269,7 +269,8 @@ fn folded_dispatch_more_than_65535_workgroups() {
     let mut p = sim::setup(&kodaka(0.005)).params;
     p.grid_nx = 900;
     p.grid_ny = 600;
-    p.cell_size = 0.001;
+    p.cell_height = 0.001;
+    p.cell_width = 0.001;
     let n = 65535 * 32 + 100;
     let mut r = Lcg(11);
     let pos: Vec<Vec2> = (0..n)

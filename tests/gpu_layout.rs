@@ -49,7 +49,7 @@ macro_rules! rust_layout {
 
 fn params_rust() -> Vec<(String, u32)> {
     rust_layout!(Params;
-        h, support, alpha_d, dx, grid_x0, grid_y0, cell_size, grid_nx, grid_ny, n_particles,
+        h, support, alpha_d, dx, grid_x0, grid_y0, cell_height, cell_width, grid_nx, grid_ny, n_particles,
         gravity, cfl, rho0_w, tait_b, tait_gamma, c_w, mu_w, alpha_w, beta_w, mass_w, delta_w,
         rho0_s, bulk_k, shear_g, c_s, mc_alpha3, mc_kc, p_apex, rho_apex_s, alpha_s, beta_s,
         mass_s, soil_weight, drag_w, drag_s, buoyancy_fraction, porosity, coupling,

@@ -10,7 +10,7 @@ use seepsph::physics::{
     tait_density, tait_pressure, GridSpec, Params, KIND_SOIL, KIND_WALL, KIND_WATER,
 };
 use seepsph::sim;
-use seepsph::solver::grid::Grid;
+use seepsph::solver::grid::{Grid, CELL_REACH, CELL_SPLIT};
 use seepsph::state::State;
 
 const BASE: &str = r#"
@@ -304,7 +304,7 @@ fn neighbour_search_equals_brute_force() {
         }
     }
     // The census of the cost model: brute-force neighbour counts by class, and the
-    // candidates of the 3 x 3 cells of every water and soil particle.
+    // candidates of the 3 rows of 2 CELL_SPLIT + 1 cells of every water and soil particle.
     let c = grid.census(&st.pos, &st.kind, &p);
     let (mut nb, mut cand, mut rows) = ([[0usize; 4]; 2], 0usize, 0usize);
     let (mut water, mut soil) = (0usize, 0usize);
@@ -330,9 +330,10 @@ fn neighbour_search_equals_brute_force() {
         let (cx, cy) = seepsph::cpu::grid::cell_coords(st.pos[i], &p);
         for j in 0..st.len() {
             let (jx, jy) = seepsph::cpu::grid::cell_coords(st.pos[j], &p);
-            cand += usize::from((jx - cx).abs() <= 1 && (jy - cy).abs() <= 1);
+            cand += usize::from((jx - cx).abs() <= CELL_SPLIT && (jy - cy).abs() <= CELL_REACH);
         }
-        rows += (cy + 1).min(p.grid_ny as i32 - 1) as usize + 1 - (cy - 1).max(0) as usize;
+        rows += (cy + CELL_REACH).min(p.grid_ny as i32 - 1) as usize + 1
+            - (cy - CELL_REACH).max(0) as usize;
     }
     assert_eq!((c.water, c.soil, c.in_cells), (water, soil, st.len()));
     for g in 0..2 {
@@ -1178,4 +1179,23 @@ fn renormalised_delta_sph_leaves_smooth_fields_alone() {
     );
     assert!(rl_w < 0.02 * hl_w, "linear at the walls: {rl_w} vs {hl_w}");
     assert!(slope_err < 1e-2, "d rho/dx: {slope_err}");
+}
+
+#[test]
+fn split_columns_span_the_support_and_the_grid_the_tank() {
+    // At every dx the CELL_SPLIT columns either side of a particle's own reach at least one
+    // support as f32 rounds the cell width, and the split grid is as wide as the unsplit
+    // one (support-wide columns) would be.
+    for dx in [0.001, 0.00154, 0.0025, 0.003, 0.005, 0.0071, 0.01, 0.013] {
+        let c = common::kodaka(dx);
+        let g = GridSpec::for_case(&c);
+        let p = Params::from_case(&c, g, 0);
+        assert!(p.cell_width as f64 * CELL_SPLIT as f64 >= p.support as f64, "dx {dx}");
+        assert!(p.cell_width < p.cell_height && p.cell_height == p.support, "dx {dx}");
+        assert_eq!(g.nx % CELL_SPLIT as u32, 0, "dx {dx}");
+        let width = g.nx as f64 * p.cell_width as f64;
+        let unsplit = (g.nx / CELL_SPLIT as u32) as f64 * p.cell_height as f64;
+        assert!((width - unsplit).abs() < 1e-5 * unsplit, "dx {dx}: {width} {unsplit}");
+        assert!(width >= c.tank.width, "dx {dx}");
+    }
 }

@@ -1,5 +1,5 @@
-//! Neighbour search: a uniform grid with cell size = kernel support / CELL_REACH, built each stage by a
-//! counting sort in three passes that the GPU mirrors one for one (hash/count, scan,
+//! Neighbour search: a uniform grid of cells as high as the kernel support and CELL_SPLIT
+//! times narrower (`solver::grid`), built each stage by a counting sort in three passes that the GPU mirrors one for one (hash/count, scan,
 //! scatter). Inside a cell particles are in ascending index order, so every gather visits
 //! neighbours in one fixed order on every backend.
 //!
@@ -13,15 +13,15 @@ use crate::physics::{
     is_boundary, is_mobile, is_soil_phase, kernel::wendland_block, Params, KIND_GRID, KIND_IDLE,
     KIND_WATER,
 };
-use crate::solver::grid::{Census, Grid, Pair, CELL_REACH, NO_CELL};
+use crate::solver::grid::{Census, Grid, Pair, CELL_REACH, CELL_SPLIT, NO_CELL};
 use glam::Vec2;
 use rayon::prelude::*;
 
 /// Cell coordinates of a position, clamped into the grid.
 #[inline]
 pub fn cell_coords(x: Vec2, p: &Params) -> (i32, i32) {
-    let cx = ((x.x - p.grid_x0) / p.cell_size).floor() as i32;
-    let cy = ((x.y - p.grid_y0) / p.cell_size).floor() as i32;
+    let cx = ((x.x - p.grid_x0) / p.cell_width).floor() as i32;
+    let cy = ((x.y - p.grid_y0) / p.cell_height).floor() as i32;
     (
         cx.clamp(0, p.grid_nx as i32 - 1),
         cy.clamp(0, p.grid_ny as i32 - 1),
@@ -44,8 +44,8 @@ pub fn row_cells((cx, _): (i32, i32), yy: i32, p: &Params) -> (usize, usize) {
     let nx = p.grid_nx as i32;
     let row = yy * nx;
     (
-        (row + (cx - CELL_REACH).max(0)) as usize,
-        (row + (cx + CELL_REACH).min(nx - 1)) as usize + 1,
+        (row + (cx - CELL_SPLIT).max(0)) as usize,
+        (row + (cx + CELL_SPLIT).min(nx - 1)) as usize + 1,
     )
 }
 

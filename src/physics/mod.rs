@@ -67,10 +67,12 @@ pub struct Params {
     pub support: f32,
     pub alpha_d: f32,
     pub dx: f32,
-    // Grid: origin, cell size (= support), cells per axis.
+    // Grid: origin, cell height (= support) and width (= support / CELL_SPLIT,
+    // `solver::grid`), cells per axis.
     pub grid_x0: f32,
     pub grid_y0: f32,
-    pub cell_size: f32,
+    pub cell_height: f32,
+    pub cell_width: f32,
     pub grid_nx: u32,
     pub grid_ny: u32,
     pub n_particles: u32,
@@ -323,13 +325,15 @@ pub fn drucker_prager_plane_strain(phi_deg: f64, c: f64) -> (f64, f64) {
     (3.0 * t / root, 3.0 * c / root)
 }
 
-/// The uniform grid covering the tank and its boundary layers, cell size = kernel support
-/// divided by `solver::grid::CELL_REACH` (`GridSpec::for_case` in `case::derive`).
+/// The uniform grid covering the tank and its boundary layers: cells as high as the kernel
+/// support and `solver::grid::CELL_SPLIT` times narrower (`GridSpec::for_case` in
+/// `case::derive`).
 #[derive(Debug, Clone, Copy)]
 pub struct GridSpec {
     pub x0: f32,
     pub y0: f32,
-    pub cell: f32,
+    pub cell_height: f32,
+    pub cell_width: f32,
     pub nx: u32,
     pub ny: u32,
 }

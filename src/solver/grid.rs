@@ -1,13 +1,20 @@
 //! The neighbour grid's layout, shared by both grids (`cpu::grid` and `gpu::grid`): the
-//! cell size as a fraction of the kernel support, and the arrays of the counting sort; and
+//! cells' reach and width as fractions of the kernel support, and the arrays of the counting sort; and
 //! the CPU's per-stage neighbour list (`cpu::grid::Grid::build`), which the GPU path does not
 //! keep (its gathers scan the cells).
 
-/// Cells per kernel support: a gather visits (2 CELL_REACH + 1)^2 cells. Measured on
-/// kodaka2001 (2 threads): reach 1 (3 x 3 support-sized cells) 9.3e5 particle-steps/s, reach
-/// 2 (5 x 5 half-support cells, 30% fewer candidates) 8.7e5: the extra cell bookkeeping costs
-/// more than the rejected candidates.
+/// Rows of cells a gather visits above and below its own; cells are as high as the kernel
+/// support. Measured on kodaka2001 (2 threads, when the gathers scanned the cells): reach 1 (3
+/// rows of support-high cells) 9.3e5 particle-steps/s, reach 2 (5 x 5 half-support cells, 30%
+/// fewer candidates) 8.7e5: the extra rows cost more than the rejected candidates.
 pub const CELL_REACH: i32 = 1;
+
+/// Cells per kernel support along x: a gather visits 2 CELL_SPLIT + 1 contiguous cells in each
+/// of its rows, a strip 2 + 1/CELL_SPLIT supports wide instead of 3, so 7/9 of the candidates
+/// with the same three rows. Measured against 1 (`bench --threads 1 --passes`, 8-12 pairs run
+/// alternately, 2026-12-25): split 3 the CPU grid pass 0.84-0.88 x the time and the step
+/// 1.06-1.07 x the rate on the dam break and the flagship; split 2 no gain (0.98).
+pub const CELL_SPLIT: i32 = 3;
 
 /// `cell_of` of an idle particle: in no cell, so no gather sees it.
 pub const NO_CELL: u32 = u32::MAX;

@@ -75,8 +75,8 @@ pub fn check_state(st: &State, p: &Params, step: u64, time: f64) -> Result<(), S
     use rayon::prelude::*;
     // The grid spans the tank, its walls and a margin; outside it a particle has left.
     let top_right = (
-        p.grid_x0 + p.grid_nx as f32 * p.cell_size,
-        p.grid_y0 + p.grid_ny as f32 * p.cell_size,
+        p.grid_x0 + p.grid_nx as f32 * p.cell_width,
+        p.grid_y0 + p.grid_ny as f32 * p.cell_height,
     );
     match (0..st.len())
         .into_par_iter()
