@@ -5,8 +5,9 @@
 //!
 //! The CPU then lists each gathering particle's neighbours once per stage (`neighbour_list`),
 //! with the kernel's W and F of each pair, and the stage's gathers (density, momentum, drag,
-//! filter) walk that list instead of scanning the 3 x 3 cells each: one scan of about 81
-//! candidates and one square root per pair per stage instead of one per gather. The list
+//! filter) walk that list instead of scanning the 3 rows of 2 CELL_SPLIT + 1 cells each: one
+//! scan of about 62 candidates (dam break) and one square root per pair per stage instead of
+//! one per gather. The list
 //! keeps the scan's order, so every sum is the same to the bit.
 
 use crate::physics::{
