@@ -192,6 +192,53 @@ fn common_has_the_shared_functions() {
     }
 }
 
+/// The value of the WGSL constant `name` in `module` (an i32 or u32 literal).
+fn wgsl_const(module: &naga::Module, name: &str) -> i64 {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("const {name} not in common.wgsl"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::I32(v)) => v as i64,
+        naga::Expression::Literal(naga::Literal::U32(v)) => v as i64,
+        ref e => panic!("const {name}: not an i32 or u32 literal: {e:?}"),
+    }
+}
+
+#[test]
+fn common_constants_match_rust() {
+    // The grid's shape and the particle kinds, which both twins branch on: a grid constant
+    // changed on one side only would scan other cells than the other side.
+    use seepsph::physics::*;
+    use seepsph::solver::grid::{CELL_REACH, CELL_SPLIT, NO_CELL};
+    let m = parse("common.wgsl", &shader::compose("", 64));
+    for (name, rust) in [
+        ("CELL_REACH", CELL_REACH as i64),
+        ("CELL_SPLIT", CELL_SPLIT as i64),
+        ("NO_CELL", NO_CELL as i64),
+        ("KIND_WATER", KIND_WATER as i64),
+        ("KIND_SOIL", KIND_SOIL as i64),
+        ("KIND_WALL", KIND_WALL as i64),
+        ("KIND_PILE", KIND_PILE as i64),
+        ("KIND_GRID", KIND_GRID as i64),
+        ("KIND_IDLE", KIND_IDLE as i64),
+        ("KIND_SEDIMENT", KIND_SEDIMENT as i64),
+    ] {
+        assert_eq!(wgsl_const(&m, name), rust, "common.wgsl {name}");
+    }
+    // And the check sees a change.
+    let src = shader::compose("", 64).replacen(
+        "const CELL_SPLIT: i32 = 3;",
+        "const CELL_SPLIT: i32 = 2;",
+        1,
+    );
+    assert_ne!(
+        wgsl_const(&parse("changed", &src), "CELL_SPLIT"),
+        CELL_SPLIT as i64
+    );
+}
+
 #[test]
 fn layout_check_catches_a_mismatch() {
     // Swap two members of the WGSL Params: same size, wrong offsets. The check must fail.

@@ -1190,12 +1190,21 @@ fn split_columns_span_the_support_and_the_grid_the_tank() {
         let c = common::kodaka(dx);
         let g = GridSpec::for_case(&c);
         let p = Params::from_case(&c, g, 0);
-        assert!(p.cell_width as f64 * CELL_SPLIT as f64 >= p.support as f64, "dx {dx}");
-        assert!(p.cell_width < p.cell_height && p.cell_height == p.support, "dx {dx}");
+        assert!(
+            p.cell_width as f64 * CELL_SPLIT as f64 >= p.support as f64,
+            "dx {dx}"
+        );
+        assert!(
+            p.cell_width < p.cell_height && p.cell_height == p.support,
+            "dx {dx}"
+        );
         assert_eq!(g.nx % CELL_SPLIT as u32, 0, "dx {dx}");
         let width = g.nx as f64 * p.cell_width as f64;
         let unsplit = (g.nx / CELL_SPLIT as u32) as f64 * p.cell_height as f64;
-        assert!((width - unsplit).abs() < 1e-5 * unsplit, "dx {dx}: {width} {unsplit}");
+        assert!(
+            (width - unsplit).abs() < 1e-5 * unsplit,
+            "dx {dx}: {width} {unsplit}"
+        );
         assert!(width >= c.tank.width, "dx {dx}");
     }
 }
