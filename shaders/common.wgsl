@@ -107,11 +107,9 @@ const KIND_IDLE: u32 = 5u;
 // Eroded soil (physics::KIND_SEDIMENT): soil with no shear stress, carried by the water.
 const KIND_SEDIMENT: u32 = 6u;
 
-// cell_of of an idle particle (cpu::grid::NO_CELL).
+// The grid (solver::grid): cell_of of an idle particle, the rows a gather visits above and
+// below its own, the cells per kernel support along x.
 const NO_CELL: u32 = 0xffffffffu;
-
-// Rows of cells a gather visits above and below its own, and cells per kernel support along
-// x: the columns it visits either side (solver::grid::CELL_REACH, CELL_SPLIT).
 const CELL_REACH: i32 = 1;
 const CELL_SPLIT: i32 = 3;
 

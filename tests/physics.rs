@@ -7,10 +7,10 @@ use seepsph::case;
 use seepsph::cpu::{stress::jaumann_rate, CpuSolver, Rates};
 use seepsph::physics::{
     drucker_prager_plane_strain, hooke_pressure, kernel::*, mohr_coulomb_return, sqrt_j2,
-    tait_density, tait_pressure, GridSpec, Params, KIND_SOIL, KIND_WALL, KIND_WATER,
+    tait_density, tait_pressure, Params, KIND_SOIL, KIND_WALL, KIND_WATER,
 };
 use seepsph::sim;
-use seepsph::solver::grid::{Grid, CELL_REACH, CELL_SPLIT};
+use seepsph::solver::grid::{Grid, GridSpec, CELL_REACH, CELL_SPLIT};
 use seepsph::state::State;
 
 const BASE: &str = r#"

@@ -91,7 +91,7 @@ fn run_cmd(o: RunArgs, ck: Option<Checkpoint>) -> ExitCode {
     let out = o.out.clone().unwrap_or_else(|| sim::default_out(&c));
     // Decided before the particles are built on the host: a case over the GPU's buffer
     // limits may need gigabytes.
-    let grid = seepsph::physics::GridSpec::for_case(&c);
+    let grid = seepsph::solver::grid::GridSpec::for_case(&c);
     let req = seepsph::gpu::Requirements {
         particles: case::estimate_particles(&c).ceil() as usize,
         cells: (grid.nx as usize) * (grid.ny as usize) + 1,

@@ -325,19 +325,6 @@ pub fn drucker_prager_plane_strain(phi_deg: f64, c: f64) -> (f64, f64) {
     (3.0 * t / root, 3.0 * c / root)
 }
 
-/// The uniform grid covering the tank and its boundary layers: cells as high as the kernel
-/// support and `solver::grid::CELL_SPLIT` times narrower (`GridSpec::for_case` in
-/// `case::derive`).
-#[derive(Debug, Clone, Copy)]
-pub struct GridSpec {
-    pub x0: f32,
-    pub y0: f32,
-    pub cell_height: f32,
-    pub cell_width: f32,
-    pub nx: u32,
-    pub ny: u32,
-}
-
 /// Tait equation of state (16): P = B ((rho/rho0)^lambda - 1).
 #[inline]
 pub fn tait_pressure(rho: f32, p: &Params) -> f32 {

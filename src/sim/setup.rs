@@ -3,7 +3,8 @@
 
 use crate::case::Derived;
 use crate::case::{geometry, CaseFile};
-use crate::physics::{GridSpec, Params, DELTA_HYDROSTATIC, DELTA_RENORMALISED_IN_SOIL};
+use crate::physics::{Params, DELTA_HYDROSTATIC, DELTA_RENORMALISED_IN_SOIL};
+use crate::solver::grid::GridSpec;
 use crate::state::State;
 
 /// Particles and constants of a case.

@@ -1,7 +1,7 @@
 //! The neighbour grid's layout, shared by both grids (`cpu::grid` and `gpu::grid`): the
-//! cells' reach and width as fractions of the kernel support, and the arrays of the counting sort; and
-//! the CPU's per-stage neighbour list (`cpu::grid::Grid::build`), which the GPU path does not
-//! keep (its gathers scan the cells).
+//! cells' reach and width as fractions of the kernel support, the grid of a case
+//! (`GridSpec`), and the arrays of the counting sort; and the CPU's per-stage neighbour list
+//! (`cpu::grid::Grid::build`), which the GPU path does not keep (its gathers scan the cells).
 
 /// Rows of cells a gather visits above and below its own; cells are as high as the kernel
 /// support. Measured on kodaka2001 (2 threads, when the gathers scanned the cells): reach 1 (3
@@ -15,6 +15,19 @@ pub const CELL_REACH: i32 = 1;
 /// alternately, 2026-12-25): split 3 the CPU grid pass 0.84-0.88 x the time and the step
 /// 1.06-1.07 x the rate on the dam break and the flagship; split 2 no gain (0.98).
 pub const CELL_SPLIT: i32 = 3;
+
+/// The uniform grid covering the tank and its boundary layers: cells as high as the kernel
+/// support and `CELL_SPLIT` times narrower (`GridSpec::for_case` in `case::derive`), the
+/// origin and the cells per axis of `Params`.
+#[derive(Debug, Clone, Copy)]
+pub struct GridSpec {
+    pub x0: f32,
+    pub y0: f32,
+    pub cell_height: f32,
+    pub cell_width: f32,
+    pub nx: u32,
+    pub ny: u32,
+}
 
 /// `cell_of` of an idle particle: in no cell, so no gather sees it.
 pub const NO_CELL: u32 = u32::MAX;
