@@ -272,27 +272,27 @@ impl GridSpec {
     pub fn for_case(case: &CaseFile) -> GridSpec {
         let dx = case.resolution.dx;
         let support = 2.0 * case.resolution.h_over_dx * dx;
-        let cell = support;
         let split = crate::solver::grid::CELL_SPLIT;
         let margin = (case.resolution.boundary_layers as f64 + 1.0) * dx;
         let x0 = -margin;
         let y0 = -margin;
         // As many support-wide columns as before the split, each split in CELL_SPLIT: the
         // grid spans the same width.
-        let nx = (((case.tank.width + 2.0 * margin) / cell).ceil() as u32 + 1) * split as u32;
+        let nx = (((case.tank.width + 2.0 * margin) / support).ceil() as u32 + 1) * split as u32;
         // Room above the tank so splashes stay in the grid; the out-of-tank check stops a run
         // before a particle can leave it.
-        let ny = ((case.tank.height + 2.0 * margin) / cell).ceil() as u32 + 1;
+        let ny = ((case.tank.height + 2.0 * margin) / support).ceil() as u32 + 1;
         // CELL_SPLIT columns span at least the support as f32 rounds them: no neighbour
         // lies past the columns a gather visits.
-        let mut cell_width = (cell / split as f64) as f32;
-        while (cell_width as f64) * (split as f64) < cell as f32 as f64 {
+        let cell_height = support as f32;
+        let mut cell_width = (support / split as f64) as f32;
+        while (cell_width as f64) * (split as f64) < cell_height as f64 {
             cell_width = cell_width.next_up();
         }
         GridSpec {
             x0: x0 as f32,
             y0: y0 as f32,
-            cell_height: cell as f32,
+            cell_height,
             cell_width,
             nx,
             ny,

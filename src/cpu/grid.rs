@@ -1,14 +1,13 @@
 //! Neighbour search: a uniform grid of cells as high as the kernel support and CELL_SPLIT
-//! times narrower (`solver::grid`), built each stage by a counting sort in three passes that the GPU mirrors one for one (hash/count, scan,
-//! scatter). Inside a cell particles are in ascending index order, so every gather visits
+//! times narrower (`solver::grid`), built each stage by a counting sort in three passes that
+//! the GPU mirrors one for one (hash/count, scan, scatter). Inside a cell particles are in ascending index order, so every gather visits
 //! neighbours in one fixed order on every backend.
 //!
 //! The CPU then lists each gathering particle's neighbours once per stage (`neighbour_list`),
 //! with the kernel's W and F of each pair, and the stage's gathers (density, momentum, drag,
 //! filter) walk that list instead of scanning the 3 rows of 2 CELL_SPLIT + 1 cells each: one
 //! scan of about 62 candidates (dam break) and one square root per pair per stage instead of
-//! one per gather. The list
-//! keeps the scan's order, so every sum is the same to the bit.
+//! one per gather. The list keeps the scan's order, so every sum is the same to the bit.
 
 use crate::physics::{
     is_boundary, is_mobile, is_soil_phase, kernel::wendland_block, Params, KIND_GRID, KIND_IDLE,

@@ -11,9 +11,9 @@ pub const CELL_REACH: i32 = 1;
 
 /// Cells per kernel support along x: a gather visits 2 CELL_SPLIT + 1 contiguous cells in each
 /// of its rows, a strip 2 + 1/CELL_SPLIT supports wide instead of 3, so 7/9 of the candidates
-/// with the same three rows. Measured against 1 (`bench --threads 1 --passes`, 8-12 pairs run
-/// alternately, 2026-12-25): split 3 the CPU grid pass 0.84-0.88 x the time and the step
-/// 1.06-1.07 x the rate on the dam break and the flagship; split 2 no gain (0.98).
+/// with the same three rows. Measured against 1 (`scripts/paired_bench.sh`, 2026-12-25,
+/// docs/performance.md "Narrower cells"): the CPU grid pass 0.76-0.90 x the time and the
+/// rate 1.04-1.18 x on the dam break and the flagship, lavapipe's 1.10 x; split 2 no gain.
 pub const CELL_SPLIT: i32 = 3;
 
 /// The uniform grid covering the tank and its boundary layers: cells as high as the kernel
